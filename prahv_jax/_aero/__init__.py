@@ -1,0 +1,1 @@
+"""Aerodynamics: the aero-model interface, pressure models and the panel engine."""

@@ -1,0 +1,138 @@
+"""US Standard Atmosphere 1976 (0 to 86 km geometric) in JAX.
+
+The atmosphere is an `AbstractAtmosphere` (swap it by choosing another final class);
+`US1976` is the implementation. All inputs and outputs are SI.
+
+Above 80 km US76 distinguishes the molecular-scale temperature T_M (used for pressure, density
+and speed of sound) from the kinetic temperature T = T_M * M/M0 (Table 8 of US76); both are
+implemented. Between layer bases the closed-form hydrostatic solutions are used, so every
+quantity is continuous in altitude and smooth inside each layer.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from . import constants as c
+from ._custom_types import Array, ArrayLike, Float
+
+
+class AtmosphereState(eqx.Module):
+    """Free-stream state at one or many altitudes (all fields share the input's shape).
+
+    Attributes:
+        temperature: kinetic temperature [K].
+        pressure: static pressure [Pa].
+        density: density [kg/m^3].
+        speed_of_sound: speed of sound [m/s].
+        viscosity: dynamic viscosity (Sutherland) [Pa s].
+    """
+
+    temperature: Float[Array, "*batch"]
+    pressure: Float[Array, "*batch"]
+    density: Float[Array, "*batch"]
+    speed_of_sound: Float[Array, "*batch"]
+    viscosity: Float[Array, "*batch"]
+
+
+class AbstractAtmosphere(eqx.Module):
+    """An atmosphere model: altitude [m] -> `AtmosphereState`."""
+
+    @abc.abstractmethod
+    def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
+        """Evaluate the atmosphere.
+
+        Args:
+            altitude: geometric altitude [m], any shape.
+
+        Returns:
+            The state at each altitude.
+        """
+
+    @property
+    @abc.abstractmethod
+    def max_altitude(self) -> float:
+        """Highest geometric altitude the model is valid at [m]."""
+
+
+def _layer_base_pressures() -> np.ndarray:
+    """Pressure at each US76 layer base [Pa], integrated once on the host."""
+    hb, tb, lb = c.US76_H_BASE_M, c.US76_T_BASE_K, c.US76_LAPSE_K_M
+    p = [c.US76_P0_PA]
+    for i in range(len(hb) - 1):
+        dh = hb[i + 1] - hb[i]
+        if lb[i] == 0.0:
+            p.append(p[-1] * math.exp(-c.G0 * dh / (c.R_AIR * tb[i])))
+        else:
+            p.append(p[-1] * (tb[i] / (tb[i] + lb[i] * dh)) ** (c.G0 / (c.R_AIR * lb[i])))
+    return np.array(p)
+
+
+_HB = np.array(c.US76_H_BASE_M)
+_TB = np.array(c.US76_T_BASE_K)
+_LB = np.array(c.US76_LAPSE_K_M)
+_PB = _layer_base_pressures()
+# US76 Table 8: molecular-weight ratio M/M0 from 80 to 86 km geometric, step 0.5 km.
+_MW_Z_M = np.arange(80_000.0, 86_000.0 + 1.0, 500.0)
+_MW_RATIO = np.array(
+    [1.0, 0.999996, 0.999988, 0.999969, 0.999938, 0.999904, 0.999864, 0.999822, 0.999778, 0.999731, 0.999681,
+     0.999627, 0.999579]
+)
+
+
+def geopotential_altitude(altitude: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
+    """Geopotential altitude H = r0 z / (r0 + z) [m] from geometric altitude z [m] (US76 Eq. 18)."""
+    z = jnp.asarray(altitude)
+    return c.EARTH_RADIUS_M * z / (c.EARTH_RADIUS_M + z)
+
+
+class US1976(AbstractAtmosphere):
+    """US Standard Atmosphere 1976, 0-86 km geometric altitude.
+
+    Below 0 m the first layer is extended and above 86 km the last (isothermal) layer is
+    extended, so values and gradients stay finite; the public API refuses such altitudes.
+
+    Example:
+        >>> atm = US1976()
+        >>> s = atm(30e3)
+        >>> float(s.temperature)  # [K]
+        226.509...
+    """
+
+    @property
+    def max_altitude(self) -> float:
+        return c.US76_MAX_GEOMETRIC_ALTITUDE_M
+
+    def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
+        z = jnp.asarray(altitude, dtype=jnp.result_type(float))
+        h = geopotential_altitude(z)
+        hb = jnp.asarray(_HB, z.dtype)
+        idx = jnp.clip(jnp.searchsorted(hb, h, side="right") - 1, 0, len(_HB) - 1)
+        t_b = jnp.asarray(_TB, z.dtype)[idx]
+        l_b = jnp.asarray(_LB, z.dtype)[idx]
+        p_b = jnp.asarray(_PB, z.dtype)[idx]
+        dh = h - hb[idx]
+        t_m = t_b + l_b * dh
+        isothermal = l_b == 0.0
+        l_safe = jnp.where(isothermal, 1.0, l_b)
+        ratio = jnp.where(isothermal, 1.0, t_b / jnp.where(isothermal, t_b, t_m))
+        p_grad = p_b * ratio ** (c.G0 / (c.R_AIR * l_safe))
+        p_iso = p_b * jnp.exp(-c.G0 * dh / (c.R_AIR * t_b))
+        pressure = jnp.where(isothermal, p_iso, p_grad)
+        density = pressure / (c.R_AIR * t_m)
+        speed_of_sound = jnp.sqrt(c.GAMMA_AIR * c.R_AIR * t_m)
+        mw = jnp.interp(z, jnp.asarray(_MW_Z_M, z.dtype), jnp.asarray(_MW_RATIO, z.dtype))
+        temperature = t_m * mw
+        viscosity = c.SUTHERLAND_BETA * temperature**1.5 / (temperature + c.SUTHERLAND_S_K)
+        return AtmosphereState(
+            temperature=temperature,
+            pressure=pressure,
+            density=density,
+            speed_of_sound=speed_of_sound,
+            viscosity=viscosity,
+        )

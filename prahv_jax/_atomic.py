@@ -1,0 +1,61 @@
+"""Atomic file writes: write to a temporary file in the same folder, then rename.
+
+A reader never sees a half-written file, and an interrupted write leaves the old file intact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+from ._errors import PrahvInputError
+
+
+def check_overwrite(path: str | os.PathLike, *, force: bool) -> Path:
+    """Refuse to overwrite an existing file unless `force` is set.
+
+    Raises:
+        PrahvInputError: `path` exists and `force` is False.
+    """
+    p = Path(path)
+    if p.exists() and not force:
+        raise PrahvInputError(f"{p} already exists; pass --force (force=True) to overwrite it")
+    return p
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike):
+    """Context manager yielding a temporary path; on success it is renamed onto `path`.
+
+    Example:
+        >>> with atomic_path("out.nc") as tmp:
+        ...     dataset.to_netcdf(tmp)
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+        raise
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write `data` to `path` atomically and return the path."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+    return Path(path)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write `text` (UTF-8) to `path` atomically and return the path."""
+    return atomic_write_bytes(path, text.encode("utf-8"))

@@ -1,0 +1,1 @@
+"""Subcommands of the ``prahv`` CLI, one module each (discovered automatically)."""

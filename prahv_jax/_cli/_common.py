@@ -1,0 +1,56 @@
+"""Helpers shared by the CLI subcommands: argument types and common flags."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from .._errors import PrahvInputError
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    """Add ``--json`` (print one JSON object)."""
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def add_force_flag(parser: argparse.ArgumentParser) -> None:
+    """Add ``--force`` (overwrite existing output files)."""
+    parser.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def parse_range(text: str, *, name: str = "range") -> np.ndarray:
+    """Parse ``start:stop:step`` (inclusive of stop) or ``v1,v2,...`` or a single value.
+
+    Raises:
+        PrahvInputError: malformed text, non-finite values or a non-positive step.
+    """
+    try:
+        if ":" in text:
+            parts = [float(p) for p in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if not all(np.isfinite(parts)):
+                raise PrahvInputError(f"{name}: values must be finite, got {text!r}")
+            if step <= 0 or stop < start:
+                raise PrahvInputError(f"{name}: need start <= stop and step > 0 in start:stop:step, got {text!r}")
+            n = int(np.floor((stop - start) / step + 1e-9)) + 1
+            return start + step * np.arange(n)
+        values = np.array([float(p) for p in text.split(",")])
+    except ValueError:
+        raise PrahvInputError(f"{name}: expected start:stop:step or comma-separated numbers, got {text!r}") from None
+    if not np.all(np.isfinite(values)):
+        raise PrahvInputError(f"{name}: values must be finite, got {text!r}")
+    return values

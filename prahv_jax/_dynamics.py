@@ -1,0 +1,168 @@
+"""Longitudinal flight dynamics as pure vector fields (paper Eq. 11 and Eq. 13).
+
+State vectors (SI, radians):
+    5-state (Eq. 11): y = [h [m], v [m/s], gamma [rad], alpha [rad], q [rad/s]], control elevator [rad].
+    3-state (Eq. 13): y = [h [m], v [m/s], gamma [rad]], control alpha [rad], elevator from pitch
+    trim (Cm = 0) at every instant.
+
+Forces: L = qbar S_ref CL, D = qbar S_ref CD, M = qbar S_ref L_ref Cm with qbar = rho v^2 / 2.
+The paper writes M = qbar S_ref Cm; its Eq. 9 model has L_ref = 1 m so the two agree.
+
+The vector fields have the diffrax signature ``f(t, y, args)``; `args` is a
+`LongitudinalArgs` / `PointMassArgs` holding the vehicle and a control schedule t -> u.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import equinox as eqx
+import jax.numpy as jnp
+
+from ._aero._model import AbstractAeroModel
+from ._atmosphere import AbstractAtmosphere, US1976
+from ._custom_types import Array, ArrayLike, Float
+from ._gravity import AbstractGravity, ConstantGravity
+
+
+class Vehicle(eqx.Module):
+    """Mass properties, aero model and environment of the vehicle.
+
+    Attributes:
+        aero: aero model (its `s_ref` [m^2] and `l_ref` [m] are used unless overridden).
+        mass: mass [kg].
+        inertia: pitch moment of inertia [kg m^2] (only the 5-state model uses it).
+        atmosphere: atmosphere model (default US1976).
+        gravity: gravity model (default constant g0).
+        s_ref_override: reference area [m^2] replacing the aero model's, or None.
+        l_ref_override: reference length [m] replacing the aero model's, or None.
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> veh = Vehicle(aero=paper_model(), mass=2900.0, inertia=1e7)
+    """
+
+    aero: AbstractAeroModel
+    mass: float | Float[Array, ""]
+    inertia: float | Float[Array, ""] = 1.0e7
+    atmosphere: AbstractAtmosphere = US1976()
+    gravity: AbstractGravity = ConstantGravity()
+    s_ref_override: float | None = None
+    l_ref_override: float | None = None
+
+    @property
+    def s_ref(self):
+        """Reference area [m^2]."""
+        return self.aero.s_ref if self.s_ref_override is None else self.s_ref_override
+
+    @property
+    def l_ref(self):
+        """Reference length [m]."""
+        return self.aero.l_ref if self.l_ref_override is None else self.l_ref_override
+
+
+class Forces(eqx.Module):
+    """Aerodynamic forces and flight condition at one state.
+
+    Attributes:
+        lift: lift [N]. drag: drag [N]. moment: pitching moment about the c.g. [N m].
+        mach: Mach number [-]. qbar: dynamic pressure [Pa]. density: [kg/m^3]. g: gravity [m/s^2].
+    """
+
+    lift: Array
+    drag: Array
+    moment: Array
+    mach: Array
+    qbar: Array
+    density: Array
+    g: Array
+
+
+def aero_forces(
+    vehicle: Vehicle,
+    altitude: Float[ArrayLike, "*b"],
+    speed: Float[ArrayLike, "*b"],
+    alpha: Float[ArrayLike, "*b"],
+    elevator: Float[ArrayLike, "*b"],
+) -> Forces:
+    """Lift, drag and moment at altitude [m], speed [m/s], alpha [rad], elevator [rad]."""
+    atm = vehicle.atmosphere(altitude)
+    mach = speed / atm.speed_of_sound
+    qbar = 0.5 * atm.density * speed**2
+    coef = vehicle.aero.coefficients(mach, alpha, elevator, altitude)
+    qs = qbar * vehicle.s_ref
+    return Forces(
+        lift=qs * coef.CL,
+        drag=qs * coef.CD,
+        moment=qs * vehicle.l_ref * coef.Cm,
+        mach=mach,
+        qbar=qbar,
+        density=atm.density,
+        g=vehicle.gravity(altitude),
+    )
+
+
+def longitudinal_dynamics(
+    y: Float[Array, "5"], elevator: Float[ArrayLike, ""], vehicle: Vehicle
+) -> Float[Array, "5"]:
+    """Eq. 11: time derivative of [h, v, gamma, alpha, q] (SI, rad) for elevator [rad].
+
+    .. math::
+        \\dot h = v\\sin\\gamma,\\quad \\dot v = (-D - m g \\sin\\gamma)/m,\\quad
+        \\dot\\gamma = (L - m g\\cos\\gamma)/(m v),\\quad \\dot\\alpha = q - \\dot\\gamma,\\quad
+        \\dot q = M / I
+    """
+    h, v, gamma, alpha, q = y[0], y[1], y[2], y[3], y[4]
+    f = aero_forces(vehicle, h, v, alpha, elevator)
+    m = vehicle.mass
+    hdot = v * jnp.sin(gamma)
+    vdot = (-f.drag - m * f.g * jnp.sin(gamma)) / m
+    gdot = (f.lift - m * f.g * jnp.cos(gamma)) / (m * v)
+    adot = q - gdot
+    qdot = f.moment / vehicle.inertia
+    return jnp.stack([hdot, vdot, gdot, adot, qdot])
+
+
+class LongitudinalArgs(eqx.Module):
+    """`args` of `longitudinal_vector_field`: vehicle and elevator schedule t [s] -> [rad]."""
+
+    vehicle: Vehicle
+    elevator: Callable[[Array], Array]
+
+
+def longitudinal_vector_field(t, y, args: LongitudinalArgs):
+    """Eq. 11 in diffrax form ``f(t, y, args)``; see `longitudinal_dynamics`."""
+    return longitudinal_dynamics(y, args.elevator(t), args.vehicle)
+
+
+def point_mass_dynamics(
+    y: Float[Array, "3"], alpha: Float[ArrayLike, ""], vehicle: Vehicle, elevator: Float[ArrayLike, ""] | None = None
+) -> Float[Array, "3"]:
+    """Eq. 13: time derivative of [h, v, gamma] (SI, rad) at angle of attack alpha [rad].
+
+    The elevator [rad] is the pitch trim (Cm = 0) at the current condition unless given.
+    """
+    from ._trim import trim_elevator  # local import: trim sits beside dynamics in the layering
+
+    h, v, gamma = y[0], y[1], y[2]
+    if elevator is None:
+        mach = v / vehicle.atmosphere(h).speed_of_sound
+        elevator = trim_elevator(vehicle.aero, mach, alpha, h)
+    f = aero_forces(vehicle, h, v, alpha, elevator)
+    m = vehicle.mass
+    hdot = v * jnp.sin(gamma)
+    vdot = (-f.drag - m * f.g * jnp.sin(gamma)) / m
+    gdot = (f.lift - m * f.g * jnp.cos(gamma)) / (m * v)
+    return jnp.stack([hdot, vdot, gdot])
+
+
+class PointMassArgs(eqx.Module):
+    """`args` of `point_mass_vector_field`: vehicle and alpha schedule t [s] -> [rad]."""
+
+    vehicle: Vehicle
+    alpha: Callable[[Array], Array]
+
+
+def point_mass_vector_field(t, y, args: PointMassArgs):
+    """Eq. 13 in diffrax form ``f(t, y, args)``; see `point_mass_dynamics`."""
+    return point_mass_dynamics(y, args.alpha(t), args.vehicle)

@@ -1,0 +1,116 @@
+"""Polynomial aero model in the paper's engineering inputs (Mach, alpha_deg, elevator_deg, H_km).
+
+A basis is a tuple of monomials, each a tuple of four non-negative integer exponents on
+(Mach [-], alpha [deg], elevator [deg], altitude [km]). The model evaluates
+C = sum_k coef_k * prod_j x_j ** e_kj with integer powers (`lax.integer_pow`), so values and
+gradients are finite everywhere, including x = 0.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .. import units
+from .._aero._model import AbstractAeroModel, AeroCoefficients, Envelope
+from .._custom_types import Array, ArrayLike, Float
+
+Monomial = tuple[int, int, int, int]
+Basis = tuple[Monomial, ...]
+
+INPUT_NAMES: tuple[str, str, str, str] = ("mach", "alpha_deg", "elevator_deg", "altitude_km")
+
+
+def monomial_name(m: Monomial) -> str:
+    """Human-readable name of a monomial, e.g. ``mach^2*elevator_deg`` (``1`` for the constant)."""
+    parts = [n if e == 1 else f"{n}^{e}" for n, e in zip(INPUT_NAMES, m) if e > 0]
+    return "*".join(parts) if parts else "1"
+
+
+def design_matrix(
+    basis: Basis,
+    mach: Float[ArrayLike, "*batch"],
+    alpha_deg: Float[ArrayLike, "*batch"],
+    elevator_deg: Float[ArrayLike, "*batch"],
+    altitude_km: Float[ArrayLike, "*batch"],
+) -> Float[Array, "*batch term"]:
+    """Evaluate every monomial of `basis` at the (broadcast) inputs.
+
+    Args:
+        basis: monomial exponents on (Mach, alpha [deg], elevator [deg], altitude [km]).
+        mach, alpha_deg, elevator_deg, altitude_km: inputs in the paper's units.
+
+    Returns:
+        Array of shape ``batch + (len(basis),)``.
+    """
+    xs = jnp.broadcast_arrays(*(jnp.asarray(v, dtype=jnp.result_type(v, float)) for v in (mach, alpha_deg, elevator_deg, altitude_km)))
+    cols = []
+    for mono in basis:
+        term = jnp.ones_like(xs[0])
+        for x, e in zip(xs, mono):
+            if e:
+                term = term * x**e
+        cols.append(term)
+    return jnp.stack(cols, axis=-1)
+
+
+class PolynomialAeroModel(AbstractAeroModel):
+    """Aero model C = design_matrix(basis) @ coef for CL, CD and Cm (paper Eq. 8 form or richer).
+
+    Attributes:
+        basis_cl, basis_cd, basis_cm: monomial bases (static).
+        coef_cl, coef_cd, coef_cm: coefficients, one per monomial [-].
+        s_ref: reference area [m^2].
+        l_ref: reference length [m].
+        valid: envelope the fit was made over (SI, radians).
+        name: label shown in reports.
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> m = paper_model()
+        >>> c = m.coefficients(10.0, 0.01745, 0.1326, 30e3)
+    """
+
+    basis_cl: Basis = eqx.field(static=True)
+    basis_cd: Basis = eqx.field(static=True)
+    basis_cm: Basis = eqx.field(static=True)
+    coef_cl: Float[Array, " n_cl"]
+    coef_cd: Float[Array, " n_cd"]
+    coef_cm: Float[Array, " n_cm"]
+    s_ref: float
+    l_ref: float
+    valid: Envelope = eqx.field(static=True)
+    name: str = eqx.field(static=True, default="polynomial")
+
+    @property
+    def envelope(self) -> Envelope:
+        return self.valid
+
+    def coefficients_deg(
+        self,
+        mach: Float[ArrayLike, "*batch"],
+        alpha_deg: Float[ArrayLike, "*batch"],
+        elevator_deg: Float[ArrayLike, "*batch"],
+        altitude_km: Float[ArrayLike, "*batch"],
+    ) -> AeroCoefficients:
+        """Coefficients with the paper's input units: Mach [-], alpha [deg], elevator [deg], H [km]."""
+        args = (mach, alpha_deg, elevator_deg, altitude_km)
+        cl = design_matrix(self.basis_cl, *args) @ self.coef_cl
+        cd = design_matrix(self.basis_cd, *args) @ self.coef_cd
+        cm = design_matrix(self.basis_cm, *args) @ self.coef_cm
+        return AeroCoefficients(CL=cl, CD=cd, Cm=cm)
+
+    def coefficients(self, mach, alpha, elevator, altitude) -> AeroCoefficients:
+        """Coefficients at Mach [-], alpha [rad], elevator [rad], altitude [m]."""
+        return self.coefficients_deg(
+            mach,
+            jnp.asarray(alpha) / units.DEG,
+            jnp.asarray(elevator) / units.DEG,
+            jnp.asarray(altitude) / units.KM,
+        )
+
+
+def as_numpy_coefficients(model: PolynomialAeroModel) -> dict[str, np.ndarray]:
+    """The model's coefficient vectors as NumPy arrays keyed by ``CL``, ``CD``, ``Cm``."""
+    return {"CL": np.asarray(model.coef_cl), "CD": np.asarray(model.coef_cd), "Cm": np.asarray(model.coef_cm)}

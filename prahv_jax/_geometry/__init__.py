@@ -1,0 +1,1 @@
+"""Geometry: parameters, profile, fins, mesh assembly, mesh quantities and trimesh I/O."""

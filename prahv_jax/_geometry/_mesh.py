@@ -1,0 +1,108 @@
+"""The triangle-mesh container shared by geometry and aerodynamics.
+
+Axes (body frame): x along the body axis from the nose tip (x = 0) to the base (x = L3), so the
+free stream comes from -x; z up (the lift direction at positive alpha); y = z cross x.
+The free-stream direction at angle of attack alpha is V_hat = (cos alpha, 0, sin alpha).
+
+A `Mesh` holds differentiable vertex positions and a static `Topology` (faces and a tag per
+face). Tags: BODY (surface of revolution), BASE (flat base disc), FIN_FIXED (vertical fins),
+FIN_MOVING (the horizontal pair, rotated by the elevator about the hinge line).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from .._custom_types import Array, ArrayLike, Float
+
+BODY: int = 0
+BASE: int = 1
+FIN_FIXED: int = 2
+FIN_MOVING: int = 3
+TAG_NAMES: dict[int, str] = {BODY: "body", BASE: "base", FIN_FIXED: "fin_fixed", FIN_MOVING: "fin_moving"}
+
+
+class Topology:
+    """Immutable host-side connectivity: faces (tri, 3) int32 and tags (tri,) int8.
+
+    Hashable (by content) so it can be a static field of a jitted pytree.
+    """
+
+    __slots__ = ("faces", "tags", "_hash")
+
+    def __init__(self, faces, tags=None):
+        faces = np.ascontiguousarray(np.asarray(faces, dtype=np.int32))
+        if faces.ndim != 2 or faces.shape[1] != 3:
+            raise ValueError(f"faces must have shape (n_tri, 3), got {faces.shape}")
+        tags = np.zeros(len(faces), np.int8) if tags is None else np.ascontiguousarray(np.asarray(tags, np.int8))
+        if tags.shape != (len(faces),):
+            raise ValueError(f"tags must have shape ({len(faces)},), got {tags.shape}")
+        faces.setflags(write=False)
+        tags.setflags(write=False)
+        object.__setattr__(self, "faces", faces)
+        object.__setattr__(self, "tags", tags)
+        object.__setattr__(self, "_hash", hash((faces.tobytes(), tags.tobytes())))
+
+    def __setattr__(self, name, value):
+        raise AttributeError("Topology is immutable")
+
+    def __hash__(self):
+        return self._hash
+
+    def __eq__(self, other):
+        return (
+            isinstance(other, Topology)
+            and self._hash == other._hash
+            and np.array_equal(self.faces, other.faces)
+            and np.array_equal(self.tags, other.tags)
+        )
+
+    def __repr__(self):
+        return f"Topology(n_tri={len(self.faces)})"
+
+
+class Mesh(eqx.Module):
+    """A closed triangle mesh of the vehicle in the body frame.
+
+    Attributes:
+        vertices: vertex positions [m], differentiable.
+        topology: faces and per-face tags (static).
+        hinge_point: a point on the elevator hinge line [m] (ignored when there is no moving fin).
+        elevator: elevator angle the vertices were built at [rad].
+    """
+
+    vertices: Float[Array, "vert 3"]
+    topology: Topology = eqx.field(static=True)
+    hinge_point: Float[Array, "3"] = eqx.field(default_factory=lambda: jnp.zeros(3))
+    elevator: Float[ArrayLike, ""] = 0.0
+
+    @property
+    def faces(self) -> np.ndarray:
+        """Vertex indices of each triangle, (tri, 3), counter-clockwise seen from outside."""
+        return self.topology.faces
+
+    @property
+    def tags(self) -> np.ndarray:
+        """Per-face tag (BODY, BASE, FIN_FIXED, FIN_MOVING), (tri,)."""
+        return self.topology.tags
+
+    @property
+    def triangles(self) -> Float[Array, "tri 3 3"]:
+        """Vertex coordinates of each triangle [m]."""
+        return self.vertices[self.topology.faces]
+
+
+def elevator_rotation(elevator: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch 3 3"]:
+    """Rotation matrix of the moving fins for elevator angle `elevator` [rad].
+
+    Rotation about +y by `elevator`: a point aft of the hinge (dx > 0) moves down (-z) for a
+    positive elevator, so positive elevator raises lift and pitches the nose down.
+    """
+    d = jnp.asarray(elevator)
+    c, s = jnp.cos(d), jnp.sin(d)
+    z, o = jnp.zeros_like(d), jnp.ones_like(d)
+    return jnp.stack(
+        [jnp.stack([c, z, s], -1), jnp.stack([z, o, z], -1), jnp.stack([-s, z, c], -1)], axis=-2
+    )

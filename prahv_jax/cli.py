@@ -1,0 +1,113 @@
+"""The ``prahv`` command: parse, validate, call the library, print.
+
+Each subcommand lives in ``prahv_jax/_cli/<name>.py`` and provides ``register(subparsers)``,
+which adds its parser and sets ``func`` to a function ``run(args) -> dict``. The returned dict is
+printed as one JSON object with ``--json``, or as ``key: value`` lines otherwise.
+
+Exit status: 0 success, 2 usage/input error, 1 failure (infeasible problem, failed solve).
+No traceback is shown unless ``--debug`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import pkgutil
+import sys
+
+import numpy as np
+
+from ._errors import PrahvFailure, PrahvInputError
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _to_jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_to_jsonable(v) for v in obj]
+    if isinstance(obj, (np.ndarray, np.generic)) or type(obj).__module__.startswith("jax"):
+        arr = np.asarray(obj)
+        return _to_jsonable(arr.tolist()) if arr.ndim else _to_jsonable(arr.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if hasattr(obj, "__fspath__"):
+        return str(obj)
+    return obj
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full ``prahv`` argument parser with every discovered subcommand."""
+    parser = _ArgumentParser(prog="prahv", description="PRAHV hypersonic vehicle model in JAX.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    parser.add_argument("--float32", action="store_true", help="compute in float32 (default float64)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_ArgumentParser)
+    from . import _cli
+
+    for info in sorted(pkgutil.iter_modules(_cli.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{_cli.__name__}.{info.name}")
+        module.register(sub)
+    return parser
+
+
+def _print_human(result: dict) -> None:
+    for key, value in result.items():
+        if isinstance(value, (list, dict)) and len(json.dumps(_to_jsonable(value))) > 100:
+            print(f"{key}:")
+            print(json.dumps(_to_jsonable(value), indent=2))
+        else:
+            print(f"{key}: {_to_jsonable(value)}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``prahv`` console script; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        import jax
+
+        jax.config.update("jax_enable_x64", not args.float32)
+        result = args.func(args)
+        if result is not None:
+            if getattr(args, "json", False):
+                print(json.dumps(_to_jsonable(result)))
+            else:
+                _print_human(result)
+        return int(getattr(args, "exit_status", 0) or 0)
+    except SystemExit as exc:  # argparse
+        return int(exc.code or 0)
+    except PrahvInputError as exc:
+        if debug:
+            raise
+        print(f"prahv: error: {exc}", file=sys.stderr)
+        return 2
+    except PrahvFailure as exc:
+        if debug:
+            raise
+        print(f"prahv: failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("prahv: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - last-resort guard: one line, no traceback
+        if debug:
+            raise
+        print(f"prahv: internal error: {type(exc).__name__}: {exc} (rerun with --debug for a traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
