@@ -1,0 +1,1 @@
+"""`prahv reproduce`: the whole paper from one command, with a Markdown/HTML report."""
