@@ -61,3 +61,21 @@ PAPER_STABILITY_TRIM_ELEVATOR_DEG: float = 7.5972
 PAPER_GLIDE_MASS_KG: float = 900.0
 PAPER_GLIDE_QMAX_W_M2: float = 2.8e6
 PAPER_GLIDE_CEILING_M: float = 60_000.0
+
+# --- Database / fit / heating (issue 4) -----------------------------------------------------
+PAPER_GRID_MACH: tuple[float, float, float] = (2.0, 20.0, 1.0)
+"""Paper data-set Mach breakpoints start, stop, step [-] (SPEC section 2 range; step chosen)."""
+PAPER_GRID_ALPHA_DEG: tuple[float, float, float] = (-10.0, 10.0, 1.0)
+"""Paper data-set angle-of-attack breakpoints [deg] (SPEC section 2 range; step chosen)."""
+PAPER_GRID_ELEVATOR_DEG: tuple[float, float, float] = (-20.0, 20.0, 1.0)
+"""Paper data-set elevator breakpoints [deg] (SPEC section 2 range; step chosen)."""
+PAPER_GRID_ALTITUDE_KM: tuple[float, float, float] = (0.0, 80.0, 5.0)
+"""Paper data-set altitude breakpoints [km] (SPEC section 2 range; step chosen)."""
+CORRIDOR_MACH: tuple[float, float] = (3.0, 10.0)
+"""Flight corridor used to fit the Eq. 10 constant, Mach range [-] (chosen: the glide cases'
+speeds, SPEC section 6)."""
+CORRIDOR_ALTITUDE_M: tuple[float, float] = (20_000.0, 60_000.0)
+"""Flight corridor altitude range [m] (chosen: glide cases' altitudes up to the 60 km ceiling)."""
+CORRIDOR_DYNAMIC_PRESSURE_PA: tuple[float, float] = (1.0e3, 2.0e5)
+"""Flight corridor dynamic-pressure band [Pa] (chosen: enough lift to glide at 900 kg on the
+paper's S_ref, below a typical 200 kPa structural limit)."""
