@@ -79,3 +79,37 @@ CORRIDOR_ALTITUDE_M: tuple[float, float] = (20_000.0, 60_000.0)
 CORRIDOR_DYNAMIC_PRESSURE_PA: tuple[float, float] = (1.0e3, 2.0e5)
 """Flight corridor dynamic-pressure band [Pa] (chosen: enough lift to glide at 900 kg on the
 paper's S_ref, below a typical 200 kPa structural limit)."""
+
+# --- Aerodynamics engine (issue 3): pressure models, base drag, skin friction ----------------
+DAHLEM_BUCK_SWITCH_DEG: float = 22.5
+"""Impact angle above which Dahlem-Buck uses K sin^2 delta [deg] (paper Eq. 1)."""
+DAHLEM_BUCK_BRACKET_MAX: float = 5.0
+"""Upper bound of the Dahlem-Buck bracket [1/sin(4 delta)^0.75 + 1] [-] (the classic HABP
+implementation's clamp, Gentry, Smyth & Oliver 1973, Mark III/IV Hypersonic Arbitrary-Body
+Program; keeps Cp finite as delta -> 0)."""
+TANGENT_CONE_COEFFS: tuple[float, float, float, float, float, float] = (0.87, 0.554, 0.53, 48.0, 23.0, 5.0)
+"""Empirical tangent-cone correlation (HABP, Gentry et al. 1973; used in NASA TP-1539-era codes):
+M_n = (a M - b) sin(delta) + c, Cp = d M_n^2 sin^2(delta) / (e M_n^2 - f); (a, b, c, d, e, f)."""
+BASE_PRESSURE_SWITCH_MACH: float = 9.5
+"""Mach number above which Eq. 4 uses the vacuum base pressure -2/(gamma M^2) [-] (paper Eq. 4)."""
+BASE_PRESSURE_COEFFS: tuple[float, float, float, float] = (0.771, 0.011, 3.5, 1.43)
+"""Paper Eq. 4 low-Mach branch: Cp0 = (a (1 - b M^2)^c - d) / M^2; (a, b, c, d)."""
+FRICTION_TRANSITION_RE: float = 1.0e6
+"""Reynolds number above which Eq. 5 uses the turbulent formula [-] (paper Eq. 5)."""
+FRICTION_LAMINAR_COEFF: float = 1.328
+"""Blasius laminar flat-plate mean friction: cf = 1.328 / sqrt(Re) (paper Eq. 5)."""
+FRICTION_TURBULENT_COEFF: float = 0.088
+"""Paper Eq. 5 incompressible turbulent constant: c_fi = 0.088 / (log10 Re - 1.5)^2."""
+FRICTION_LOG_OFFSET: float = 1.5
+"""Paper Eq. 5 offset in x = log10(Re) - 1.5 [-]."""
+FRICTION_MACH_COEFF: float = 0.115
+"""Paper Eq. 5 compressibility factor z = 1 + 0.115 M^2 [-]."""
+AERO_MACH_RANGE: tuple[float, float] = (1.5, 30.0)
+"""Mach range the panel model accepts [-]: below ~1.5 the impact-angle methods (Newtonian,
+tangent cone) lose meaning (detached shocks, subsonic pockets); above ~30 the perfect-gas
+gamma = 1.4 shock relations behind K(M) no longer describe air (chosen; paper data: Mach 2-20)."""
+AERO_ELEVATOR_MAX_DEG: float = 45.0
+"""Largest |elevator| the panel model accepts [deg] (chosen: the rigid fin rotation stays a
+plausible geometry; the paper's data set uses +-20 deg)."""
+AERO_DEFAULT_MEMORY_BYTES: int = 2 * 1024**3
+"""Default bound on the panel engine's working memory per sweep [bytes] (issue 8: 2 GB)."""
