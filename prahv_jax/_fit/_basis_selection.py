@@ -1,0 +1,202 @@
+"""A richer polynomial basis chosen by k-fold cross-validation (greedy forward selection).
+
+Candidates: every monomial Mach^i alpha^j elevator^k H^l with i <= 3, j + k <= 3 and l <= 2
+(``candidate_basis``; 1/Mach terms are not representable by the integer-exponent
+`PolynomialAeroModel` and are left out). Starting from the constant, each step adds the
+candidate that lowers the k-fold cross-validated RMS error most; it stops when the relative
+improvement falls below `min_improvement` or `max_terms` is reached.
+
+Each fold's Gram matrix ``X_f^T X_f``, ``X_f^T y_f`` and ``y_f^T y_f`` is accumulated once over the
+column-scaled candidate matrix, so scoring any subset costs a few small solves, independent of
+the number of data points. The final coefficients are refitted on all data by
+`fit_basis` (SVD least squares).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import equinox as eqx
+import numpy as np
+
+from .._errors import PrahvInputError
+from ._least_squares import design_matrix_np, fit_basis
+from ._polynomial import Basis, monomial_name
+
+CONSTANT = (0, 0, 0, 0)
+
+
+def candidate_basis(*, max_mach: int = 3, max_control: int = 3, max_altitude: int = 2) -> Basis:
+    """All monomials with Mach degree <= max_mach, alpha+elevator degree <= max_control and
+    altitude degree <= max_altitude, constant first.
+
+    Args:
+        max_mach: highest Mach power.
+        max_control: highest total power of alpha and elevator.
+        max_altitude: highest altitude power.
+
+    Returns:
+        Tuple of exponent tuples on (Mach, alpha_deg, elevator_deg, H_km).
+
+    Example:
+        >>> len(candidate_basis(max_mach=1, max_control=1, max_altitude=0))
+        6
+    """
+    out = [CONSTANT]
+    for i, j, k, l in itertools.product(
+        range(max_mach + 1), range(max_control + 1), range(max_control + 1), range(max_altitude + 1)
+    ):
+        if j + k <= max_control and (i, j, k, l) != CONSTANT:
+            out.append((i, j, k, l))
+    return tuple(out)
+
+
+class SelectionResult(eqx.Module):
+    """Outcome of `select_basis`.
+
+    Attributes:
+        basis: selected monomials (constant first, then in order of selection).
+        cv_rms: cross-validated RMS error after each addition [-] (cv_rms[0]: constant only).
+        folds: number of folds.
+    """
+
+    basis: Basis = eqx.field(static=True)
+    cv_rms: tuple[float, ...] = eqx.field(static=True)
+    folds: int = eqx.field(static=True)
+
+    @property
+    def term_names(self) -> list[str]:
+        """Readable name of each selected monomial."""
+        return [monomial_name(m) for m in self.basis]
+
+
+def _fold_grams(x: np.ndarray, y: np.ndarray, fold: np.ndarray, folds: int):
+    grams = np.stack([x[fold == f].T @ x[fold == f] for f in range(folds)])
+    xty = np.stack([x[fold == f].T @ y[fold == f] for f in range(folds)])
+    yty = np.array([y[fold == f] @ y[fold == f] for f in range(folds)])
+    counts = np.array([(fold == f).sum() for f in range(folds)])
+    return grams, xty, yty, counts
+
+
+def _cv_rms(idx: list[int], grams, xty, yty, counts) -> float:
+    g_all, b_all = grams.sum(0), xty.sum(0)
+    sse = 0.0
+    sub = np.ix_(idx, idx)
+    for f in range(len(counts)):
+        g_tr = (g_all - grams[f])[sub]
+        r_tr = (b_all - xty[f])[idx]
+        try:
+            beta = np.linalg.solve(g_tr, r_tr)
+        except np.linalg.LinAlgError:
+            return float("inf")
+        g_v = grams[f][sub]
+        sse += yty[f] - 2.0 * beta @ xty[f][idx] + beta @ g_v @ beta
+    return float(np.sqrt(max(sse, 0.0) / counts.sum()))
+
+
+def cross_validated_rms(basis: Basis, inputs: np.ndarray, y: np.ndarray, *, folds: int = 5, seed: int = 0) -> float:
+    """k-fold cross-validated RMS prediction error of a basis [-].
+
+    Args:
+        basis: monomials on (Mach, alpha [deg], elevator [deg], H [km]).
+        inputs: (n, 4) array of the inputs.
+        y: (n,) data.
+        folds: number of folds (random, fixed `seed`).
+        seed: seed of the fold assignment.
+
+    Returns:
+        sqrt(sum of held-out squared errors / n).
+    """
+    x = design_matrix_np(basis, inputs)
+    scale = np.sqrt(np.mean(x**2, axis=0))
+    x = x / np.where(scale > 0, scale, 1.0)
+    fold = np.random.default_rng(seed).permutation(len(y)) % folds
+    return _cv_rms(list(range(len(basis))), *_fold_grams(x, np.asarray(y, float), fold, folds))
+
+
+def select_basis(
+    inputs: np.ndarray,
+    y: np.ndarray,
+    *,
+    candidates: Basis | None = None,
+    folds: int = 5,
+    seed: int = 0,
+    max_terms: int = 24,
+    min_improvement: float = 0.01,
+) -> SelectionResult:
+    """Greedy forward selection of monomials by k-fold cross-validated RMS error.
+
+    Args:
+        inputs: (n, 4) array of (Mach [-], alpha [deg], elevator [deg], H [km]).
+        y: (n,) data to model.
+        candidates: candidate monomials (default `candidate_basis()`, 120 terms).
+        folds: number of cross-validation folds (>= 2).
+        seed: seed of the random fold assignment.
+        max_terms: most terms in the result (constant included).
+        min_improvement: stop when one more term lowers the CV RMS by less than this fraction.
+
+    Returns:
+        A `SelectionResult`; refit its basis with `fit_basis` for coefficients and statistics.
+
+    Example:
+        >>> x = np.random.default_rng(0).uniform(-5, 5, (200, 4))
+        >>> r = select_basis(x, 1 + x[:, 1] ** 2, folds=3)
+        >>> r.term_names
+        ['1', 'alpha_deg^2']
+    """
+    if folds < 2:
+        raise PrahvInputError(f"folds must be >= 2, got {folds}")
+    inputs = np.asarray(inputs, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64).ravel()
+    cands = tuple(candidates) if candidates is not None else candidate_basis()
+    if CONSTANT not in cands:
+        cands = (CONSTANT,) + cands
+    # Drop candidates that are constant on the data (e.g. altitude terms on a one-altitude grid).
+    x = design_matrix_np(cands, inputs)
+    keep = [i for i, m in enumerate(cands) if m == CONSTANT or np.ptp(x[:, i]) > 0]
+    cands = tuple(cands[i] for i in keep)
+    x = x[:, keep]
+    scale = np.sqrt(np.mean(x**2, axis=0))
+    x = x / np.where(scale > 0, scale, 1.0)
+    fold = np.random.default_rng(seed).permutation(len(y)) % folds
+    stats = _fold_grams(x, y, fold, folds)
+    chosen = [cands.index(CONSTANT)]
+    history = [_cv_rms(chosen, *stats)]
+    while len(chosen) < min(max_terms, len(cands)):
+        scores = [
+            (_cv_rms(chosen + [i], *stats), i) for i in range(len(cands)) if i not in chosen
+        ]
+        best, i_best = min(scores)
+        if not np.isfinite(best) or best > history[-1] * (1.0 - min_improvement):
+            break
+        chosen.append(i_best)
+        history.append(best)
+    return SelectionResult(basis=tuple(cands[i] for i in chosen), cv_rms=tuple(history), folds=folds)
+
+
+def compare_with_paper_basis(inputs: np.ndarray, y: np.ndarray, paper_basis: Basis, *, folds: int = 5, seed: int = 0) -> dict:
+    """How much a CV-selected basis lowers the residual against the paper's form.
+
+    Args:
+        inputs: (n, 4) inputs.
+        y: (n,) data.
+        paper_basis: the Eq. 8 basis of this coefficient.
+        folds: CV folds.
+        seed: fold seed.
+
+    Returns:
+        Dict with terms, rms and CV rms of both bases and the ratio auto/paper.
+    """
+    sel = select_basis(inputs, y, folds=folds, seed=seed)
+    fit_auto = fit_basis(sel.basis, inputs, y)
+    fit_paper = fit_basis(paper_basis, inputs, y)
+    return {
+        "auto_terms": sel.term_names,
+        "paper_rms": fit_paper.rms_residual,
+        "auto_rms": fit_auto.rms_residual,
+        "paper_cv_rms": cross_validated_rms(paper_basis, inputs, y, folds=folds, seed=seed),
+        "auto_cv_rms": sel.cv_rms[-1],
+        "rms_ratio": fit_auto.rms_residual / fit_paper.rms_residual if fit_paper.rms_residual > 0 else float("nan"),
+        "paper_r2": fit_paper.r2,
+        "auto_r2": fit_auto.r2,
+    }
