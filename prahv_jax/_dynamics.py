@@ -18,11 +18,54 @@ from typing import Callable
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 
 from ._aero._model import AbstractAeroModel
 from ._atmosphere import AbstractAtmosphere, US1976
 from ._custom_types import Array, ArrayLike, Float
+from ._errors import PrahvInputError
 from ._gravity import AbstractGravity, ConstantGravity
+
+STATE_NAMES: tuple[str, ...] = ("h", "v", "gamma", "alpha", "q")
+"""Order of the 5-state vector of Eq. 11."""
+STATE_UNITS_SI: tuple[str, ...] = ("m", "m/s", "rad", "rad", "rad/s")
+"""SI units of the 5-state vector."""
+
+_SPEED_MESSAGE = "speed v must be > 0 m/s (the flight-path equation divides by v)"
+
+
+def _guard_speed(v):
+    """Raise (also under jit, via `equinox.error_if`) where v <= 0 instead of returning NaN/inf."""
+    return eqx.error_if(v, v <= 0.0, _SPEED_MESSAGE)
+
+
+def check_state(y, *, n_states: int = 5, name: str = "state") -> np.ndarray:
+    """Host-side check of a state vector [h, v, gamma, (alpha, q)] (SI) at the API boundary.
+
+    Args:
+        y: state(s), shape (..., n_states): h [m], v [m/s], gamma [rad], alpha [rad], q [rad/s].
+        n_states: 5 (Eq. 11) or 3 (Eq. 13).
+        name: name shown in messages.
+
+    Returns:
+        The state as a float NumPy array.
+
+    Raises:
+        PrahvInputError: wrong length, non-finite entries or v <= 0.
+
+    Example:
+        >>> check_state([30e3, 3017.0, 0.0, 0.01745, 0.0]).shape
+        (5,)
+    """
+    arr = np.asarray(y, dtype=float)
+    if arr.ndim == 0 or arr.shape[-1] != n_states:
+        raise PrahvInputError(f"{name} must have {n_states} components {STATE_NAMES[:n_states]}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise PrahvInputError(f"{name} must be finite, got {y!r}")
+    if np.any(arr[..., 1] <= 0.0):
+        bad = arr[..., 1][arr[..., 1] <= 0.0].ravel()[0]
+        raise PrahvInputError(f"{name}: speed v = {bad:g} m/s is not physical; need v > 0 m/s")
+    return arr
 
 
 class Vehicle(eqx.Module):
@@ -113,6 +156,7 @@ def longitudinal_dynamics(
         \\dot q = M / I
     """
     h, v, gamma, alpha, q = y[0], y[1], y[2], y[3], y[4]
+    v = _guard_speed(v)
     f = aero_forces(vehicle, h, v, alpha, elevator)
     m = vehicle.mass
     hdot = v * jnp.sin(gamma)
@@ -145,6 +189,7 @@ def point_mass_dynamics(
     from ._trim import trim_elevator  # local import: trim sits beside dynamics in the layering
 
     h, v, gamma = y[0], y[1], y[2]
+    v = _guard_speed(v)
     if elevator is None:
         mach = v / vehicle.atmosphere(h).speed_of_sound
         elevator = trim_elevator(vehicle.aero, mach, alpha, h)
