@@ -113,3 +113,53 @@ AERO_ELEVATOR_MAX_DEG: float = 45.0
 plausible geometry; the paper's data set uses +-20 deg)."""
 AERO_DEFAULT_MEMORY_BYTES: int = 2 * 1024**3
 """Default bound on the panel engine's working memory per sweep [bytes] (issue 8: 2 GB)."""
+
+# --- Geometry choices not fixed by the paper (geometry helper; see _geometry/_parameters.py) ---
+PRAHV_NOSE_EXPONENT: float = 0.75
+"""Default power-law exponent n [-] (NACA TR-1306 power-law tests; SPEC section 1)."""
+NOSE_EXPONENT_MIN: float = 0.55
+"""Smallest supported exponent [-]. At n <= 0.5 the power-law tip is blunter than the paper's
+Rn sphere (its apex radius of curvature R1^2/(2 L1) = 3.3 cm > Rn at n = 0.5, infinite below),
+so no sphere of radius Rn centred on the axis can be tangent to it; just above 0.5 the tangency
+point moves to x ~ 1e-5 m and below (see _geometry/_profile.py)."""
+NOSE_EXPONENT_MAX: float = 1.0
+"""Largest supported exponent [-] (n = 1 is a sphere-capped cone)."""
+FIN_ROOT_CHORD_M: float = 1.0
+"""Default fin root chord [m] (public Iskander pictures: tail fins about one body diameter long)."""
+FIN_TIP_CHORD_M: float = 0.45
+"""Default fin tip chord [m] (chosen with the sweep so that the trailing edge is unswept)."""
+FIN_SPAN_M: float = 0.55
+"""Default exposed fin span from the body surface [m] (Iskander pictures: about 0.5-0.6 m)."""
+FIN_SWEEP_DEG: float = 45.0
+"""Default fin leading-edge sweep [deg] (tan 45 deg * 0.55 m = root - tip chord: straight trailing edge)."""
+FIN_THICKNESS_RATIO: float = 0.04
+"""Default fin maximum thickness / local chord [-] (diamond section, 4 cm at the root)."""
+FIN_HINGE_FRACTION: float = 0.6
+"""Default elevator hinge line position as a fraction of the root chord from its leading edge [-]
+(near the planform-area centroid, 0.62, which keeps hinge moments small)."""
+FIN_TRAVEL_DEG: float = 30.0
+"""Largest elevator deflection magnitude accepted by the mesh builder and CLI [deg]."""
+
+# --- Dynamics, linearisation and the Eq. 12 reproduction (dynamics helper; _paper_eq12.py) ---
+PAPER_EQ12_A: tuple[tuple[float, ...], ...] = (
+    (0.0, 0.0, 3017.8, 0.0, 0.0),
+    (-1.033e-3, -2.117e-2, -9.800, -0.1511, 0.0),
+    (0.0, 1.340e-06, 0.0, 3.496e-4, 0.0),
+    (0.0, -1.340e-06, 0.0, -3.496e-4, 1.0),
+    (4.317e-11, 5.281e-09, 0.0, 4.363e-4, 0.0),
+)
+"""State matrix A of the paper's Eq. 12 as printed (states h [m], v [m/s], gamma [rad],
+alpha [deg], q [rad/s]; rows are the Eq. 11 rates as written)."""
+PAPER_EQ12_B: tuple[float, ...] = (0.0, 0.1111, 0.1775, -0.1775, -9.386e-5)
+"""Input matrix B of the paper's Eq. 12 as printed (per degree of elevator)."""
+PAPER_EQ12_POLES: tuple[complex, ...] = (0.0027 + 0.0122j, 0.0027 - 0.0122j, -0.0268 + 0.0j, -0.0208 + 0.0j, 0.0207 + 0.0j)
+"""Poles printed below Eq. 12 [1/s] (they are the eigenvalues of the printed A to 3 digits)."""
+PAPER_EQ12_ALTITUDE_M: float = 30_000.0
+"""Altitude of the paper's linearisation point [m] (Eq. 12: X0 = [30 km, Mach 10, 0, 1 deg, 0])."""
+PAPER_EQ12_MACH: float = 10.0
+"""Mach number of the paper's linearisation point [-]."""
+PAPER_EQ12_ALPHA_DEG: float = 1.0
+"""Angle of attack of the paper's linearisation point [deg]."""
+EQ12_AGREEMENT_RTOL: float = 0.02
+"""Relative difference below which an Eq. 12 entry counts as agreeing [-] (chosen: 2%, about the
+spread the paper's 4-digit printing and 3017.8 vs US76's 3017.09 m/s allow)."""
