@@ -1,0 +1,342 @@
+"""Reproduction of the paper's Eq. 12 (trim, A, B and poles at 30 km, Mach 10, alpha 1 deg).
+
+The project linearises Eq. 11 exactly (autodiff) with the Eq. 8-9 model read as the paper's
+text says (H in km) and the full US76 altitude dependence, and compares each entry with the
+printed Eq. 12 in the paper's unit convention (alpha and elevator in degrees, SPEC section 5;
+see `prahv_jax._linearize`). Entries that do not agree are explained by a *paper reading*
+that reproduces them:
+
+1. **H in metres.** The printed trim 7.5972 deg, A[1,0], A[1,1] and A[4,0] follow only when the
+   altitude in Eq. 9 is fed in metres, not km (c7 = 5.27e-9 and b7 = 3.66e-5 are per metre;
+   with H = 30000 the CD constant becomes 1.1).
+2. **Atmosphere frozen in h.** The h column of Eq. 12 holds only the explicit H terms of the
+   fit: density and speed of sound were not differentiated with respect to h (A[2,0] = A[3,0]
+   = 0 as printed).
+3. **B[1] has the wrong sign** (more elevator raises CD, so it must slow the vehicle), and
+   **B[2], B[3] lack the 1/v** of the flight-path equation (they equal qbar S dCL/d delta / m).
+
+`eq12_rows` returns plain rows (list of dicts) that the ``prahv reproduce`` report prints.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from . import constants as c
+from . import units
+from ._atmosphere import AbstractAtmosphere, AtmosphereState, US1976
+from ._dynamics import STATE_NAMES, Vehicle
+from ._fit._polynomial import PolynomialAeroModel
+from ._linearize import Linearization, linearize, operating_point, poles
+from ._stability import identify_modes
+
+_H_TERM = (0, 0, 0, 1)
+
+
+class FrozenAtmosphere(AbstractAtmosphere):
+    """An atmosphere that returns the state of `base` at one fixed altitude for every input.
+
+    Used only to reproduce the paper's Eq. 12, whose h column ignores the altitude
+    dependence of density and speed of sound.
+
+    Attributes:
+        altitude: the altitude whose state is returned [m].
+        base: the underlying atmosphere (default US1976).
+    """
+
+    altitude: float
+    base: AbstractAtmosphere = US1976()
+
+    @property
+    def max_altitude(self) -> float:
+        """Highest altitude accepted [m] (that of `base`)."""
+        return self.base.max_altitude
+
+    def __call__(self, altitude) -> AtmosphereState:
+        """The `base` state at `self.altitude`, broadcast to the shape of `altitude` [m]."""
+        h = jnp.asarray(altitude, dtype=jnp.result_type(altitude, float))
+        st = self.base(jnp.asarray(self.altitude, dtype=h.dtype))
+        shape = jnp.shape(h)
+        return AtmosphereState(*(jnp.broadcast_to(x, shape) + 0.0 * h for x in (st.temperature, st.pressure, st.density, st.speed_of_sound, st.viscosity)))
+
+
+def altitude_in_metres(model: PolynomialAeroModel) -> PolynomialAeroModel:
+    """The same polynomial model with its altitude terms fed in metres instead of km.
+
+    The linear H term's coefficient is multiplied by 1000 (c7 H_m = 1000 c7 H_km); only bases
+    with H of degree <= 1 (the paper's) are supported.
+
+    Args:
+        model: a `PolynomialAeroModel` with inputs (Mach, alpha_deg, elevator_deg, H_km).
+
+    Returns:
+        The model as the paper evaluated it for Eq. 12 and its printed trim.
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> m_h_metres = altitude_in_metres(paper_model())
+    """
+
+    def scale(basis, coef):
+        fac = np.array([1000.0 if mono == _H_TERM else 1.0 for mono in basis])
+        if any(mono[3] > 1 or (mono[3] == 1 and mono != _H_TERM) for mono in basis):
+            raise ValueError("altitude_in_metres supports only a linear, separate H term")
+        return jnp.asarray(coef) * fac
+
+    return eqx.tree_at(
+        lambda m: (m.coef_cl, m.coef_cd, m.coef_cm),
+        model,
+        (scale(model.basis_cl, model.coef_cl), scale(model.basis_cd, model.coef_cd), scale(model.basis_cm, model.coef_cm)),
+    )
+
+
+def _paper_point(vehicle: Vehicle):
+    x0, u0 = operating_point(vehicle, c.PAPER_EQ12_ALTITUDE_M, c.PAPER_EQ12_MACH, c.PAPER_EQ12_ALPHA_DEG * units.DEG)
+    return x0, u0
+
+
+def eq12_linearization(vehicle: Vehicle, *, units_: str = "paper") -> tuple[Linearization, float]:
+    """Trim and linearise `vehicle` at the paper's Eq. 12 point (30 km, Mach 10, alpha 1 deg).
+
+    Args:
+        vehicle: `Vehicle` (the paper's: m = 2900 kg, I = 1e7 kg m^2).
+        units_: convention of the result (default the paper's).
+
+    Returns:
+        (linearisation, trim elevator [deg]).
+
+    Example:
+        >>> # lin, trim_deg = eq12_linearization(Vehicle(aero=paper_model(), mass=2900.0, inertia=1e7))
+    """
+    x0, u0 = _paper_point(vehicle)
+    return linearize(vehicle, x0, u0, units=units_), float(u0) / units.DEG
+
+
+def paper_reading_linearization(vehicle: Vehicle) -> tuple[Linearization, float]:
+    """The linearisation as the paper appears to have made it (readings 1-3 of the module doc).
+
+    H in metres in the fit, atmosphere frozen at 30 km for the h derivatives, B[1] negated and
+    B[2], B[3] multiplied by v. Only meaningful for the paper's polynomial model.
+
+    Args:
+        vehicle: `Vehicle` whose aero model is a `PolynomialAeroModel` in the paper's inputs.
+
+    Returns:
+        (linearisation in the paper convention, trim elevator [deg]).
+
+    Example:
+        >>> # lin, trim_deg = paper_reading_linearization(veh)  # trim 7.5972 deg
+    """
+    veh = eqx.tree_at(lambda v: v.aero, vehicle, altitude_in_metres(vehicle.aero))
+    x0, u0 = _paper_point(veh)  # trim and speed with the real US76 at 30 km
+    veh = eqx.tree_at(lambda v: v.atmosphere, veh, FrozenAtmosphere(altitude=c.PAPER_EQ12_ALTITUDE_M))
+    lin = linearize(veh, x0, u0, units="paper")
+    v = x0[1]
+    b = lin.b.at[1].multiply(-1.0).at[2].multiply(v).at[3].multiply(v)
+    return eqx.tree_at(lambda l: l.b, lin, b), float(u0) / units.DEG
+
+
+def _agrees(model: float, paper: float, col_scale: float, rtol: float) -> bool:
+    if paper == 0.0:
+        return abs(model) <= 1e-9 * col_scale
+    return abs(model - paper) <= rtol * abs(paper)
+
+
+def _rel(model: float, paper: float):
+    return None if paper == 0.0 else (model - paper) / abs(paper)
+
+
+_UNIT_ROW = ("m/s", "m/s^2", "rad/s", "rad/s", "rad/s^2")
+_UNIT_COL = ("m", "m/s", "rad", "deg", "rad/s")
+
+_EXPLAIN_A = {
+    (1, 0): "paper's H term of CD read per metre (b7 = 3.66e-5 /m) and density not differentiated in h",
+    (1, 1): "H in metres makes CD = 1.16 instead of 0.058 (b7 * 30000 m), so 2D/(m v) is 20x larger",
+    (2, 0): "paper holds density fixed in h; the exact dL/dh = qbar S CL / rho drho/dh is not zero",
+    (3, 0): "paper holds density fixed in h (mirror of A[2,0])",
+    (4, 0): "paper: only the fit's H term, read per metre (qbar S L c7 / I with c7 = 5.27e-9 /m); exact: "
+    "speed-of-sound change of Mach at fixed v, with H per km",
+}
+_EXPLAIN_B = {
+    1: "sign: dCD/d delta > 0 so more elevator must slow the vehicle; paper prints +0.1111",
+    2: "missing 1/v: the paper's value is qbar S dCL/d delta / m (x v = 3017 m/s)",
+    3: "missing 1/v (mirror of B[2])",
+}
+
+
+_EXPLAIN_POLE = {
+    "phugoid": "phugoid: set by the h column (A[1,0], A[2,0]) and the speed damping A[1,1], which differ; "
+    "exact: stable pair -0.0014 +- 0.0196i",
+    "speed": "speed mode: the paper's -0.0268 comes from its A[1,1] = -0.0212 (H in metres in CD); "
+    "with the exact A[1,1] = -6.4e-4 the speed mode is near neutral (+0.0020)",
+    "short_period": "short period (real pair, statically unstable): follows A[3,3], A[4,3]",
+}
+
+
+def _resolve_model(name: str):
+    if name == "paper":
+        from ._fit._paper import paper_model
+
+        return paper_model()
+    from ._models import aero_model_by_name  # written by the database helper
+
+    return aero_model_by_name(name)
+
+
+def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_RTOL) -> list[dict]:
+    """Entry-by-entry comparison of trim, A, B and poles with the paper's Eq. 12.
+
+    Each row: ``quantity`` (e.g. ``"A[1,3]"``, row/col as h, v, gamma, alpha, q = 0..4),
+    ``unit``, ``paper``, ``project`` (exact linearisation, paper convention), ``rel_diff``
+    (project - paper) / |paper| (None where the paper prints 0), ``agrees`` (within `rtol`, or
+    |project| <= 1e-9 of the column's scale where the paper prints 0), and for the paper model
+    ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed) and
+    ``explanation``. Poles are matched to the printed ones by nearest assignment and carry the
+    ``mode`` from participation factors.
+
+    Args:
+        model: ``"paper"`` (Eq. 9), ``"fit"`` or ``"panel"`` (through
+            ``prahv_jax._models.aero_model_by_name``), or an aero model object.
+        rtol: agreement threshold [-] (default 2%).
+
+    Returns:
+        List of dicts (plain floats, str, bool, None).
+
+    Example:
+        >>> rows = eq12_rows("paper")
+        >>> [r["quantity"] for r in rows][:2]
+        ['trim_elevator_deg', 'A[0,0]']
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    aero = _resolve_model(model) if isinstance(model, str) else model
+    is_paper = isinstance(model, str) and model == "paper"
+    vehicle = Vehicle(aero=aero, mass=c.PAPER_STABILITY_MASS_KG, inertia=c.PAPER_STABILITY_INERTIA_KG_M2)
+    lin, trim_deg = eq12_linearization(vehicle)
+    rec, rec_trim = paper_reading_linearization(vehicle) if is_paper else (None, None)
+    pa = np.array(c.PAPER_EQ12_A)
+    pb = np.array(c.PAPER_EQ12_B)
+    col_scale = np.maximum(np.abs(pa).max(axis=0), 1e-300)
+    rows: list[dict] = []
+
+    def add(quantity, unit, paper, project, scale, reading=None, explanation=""):
+        ok = _agrees(project, paper, scale, rtol)
+        row = {
+            "quantity": quantity,
+            "unit": unit,
+            "paper": paper,
+            "project": project,
+            "rel_diff": _rel(project, paper),
+            "agrees": bool(ok),
+        }
+        if is_paper:
+            row["paper_reading"] = reading
+            row["reading_agrees"] = None if reading is None else bool(_agrees(reading, paper, scale, rtol))
+            row["explanation"] = "agrees" if ok else explanation
+        rows.append(row)
+
+    trim_text = (
+        "the printed 7.5972 deg needs H in metres in Eq. 9 (7.59721 deg); with H in km, as the text says, "
+        "the trim is 7.5834 deg (0.18% lower, inside the 2% threshold but not the printed digits)"
+    )
+    add("trim_elevator_deg", "deg", c.PAPER_STABILITY_TRIM_ELEVATOR_DEG, trim_deg, 1.0, rec_trim, trim_text)
+    if is_paper:
+        rows[-1]["explanation"] = trim_text
+    a, b = np.asarray(lin.a), np.asarray(lin.b)[:, 0]
+    ra = None if rec is None else np.asarray(rec.a)
+    rb = None if rec is None else np.asarray(rec.b)[:, 0]
+    for i in range(5):
+        for j in range(5):
+            expl = _EXPLAIN_A.get((i, j), "differs; see rel_diff")
+            if (i, j) == (0, 2):
+                expl = "v: US76 speed of sound 301.709 m/s gives 3017.09 m/s"
+            add(f"A[{i},{j}]", f"{_UNIT_ROW[i]} per {_UNIT_COL[j]}", float(pa[i, j]), float(a[i, j]), float(col_scale[j]),
+                None if ra is None else float(ra[i, j]), expl)
+    b_scale = float(np.abs(pb).max())
+    for i in range(5):
+        add(f"B[{i}]", f"{_UNIT_ROW[i]} per deg", float(pb[i]), float(b[i]), b_scale,
+            None if rb is None else float(rb[i]), _EXPLAIN_B.get(i, "differs; see rel_diff"))
+
+    # Poles: matched to the printed ones within the same mode family, then nearest.
+    pp = np.array(c.PAPER_EQ12_POLES)
+    printed_modes = identify_modes(
+        Linearization(a=jnp.asarray(pa), b=jnp.asarray(pb)[:, None], x0=lin.x0, u0=lin.u0, f0=lin.f0, units="paper")
+    )
+    printed_kinds = [_nearest_kind(printed_modes, complex(p)) for p in pp]
+
+    def matched(lin_):
+        ms = identify_modes(lin_)
+        ev = np.array([m.eigenvalue for m in ms])
+        kinds = [m.kind for m in ms]
+        cost = np.abs(pp[:, None] - ev[None, :]) + 1e3 * np.array([[pk != k for k in kinds] for pk in printed_kinds])
+        _, col = linear_sum_assignment(cost)
+        return ev[col], [kinds[j] for j in col]
+
+    proj_ev, proj_kinds = matched(lin)
+    rec_ev = matched(rec)[0] if rec is not None else None
+    scale = float(np.abs(pp).max())
+    for k in range(5):
+        p = complex(pp[k])
+        for part in ("re", "im"):
+            get = (lambda z: z.real) if part == "re" else (lambda z: z.imag)
+            if part == "im" and p.imag == 0.0 and proj_ev[k].imag == 0.0:
+                continue
+            paper_v, proj_v = float(get(p)), float(get(proj_ev[k]))
+            rec_v = None if rec_ev is None else float(get(rec_ev[k]))
+            row = {
+                "quantity": f"pole[{k}].{part}",
+                "unit": "1/s",
+                "paper": paper_v,
+                "project": proj_v,
+                "rel_diff": _rel(proj_v, paper_v),
+                "agrees": bool(_agrees(proj_v, paper_v, scale, rtol)),
+                "mode": proj_kinds[k],
+                "paper_mode": printed_kinds[k],
+            }
+            if is_paper:
+                row["paper_reading"] = rec_v
+                row["reading_agrees"] = None if rec_v is None else bool(_agrees(rec_v, paper_v, scale, rtol))
+                row["explanation"] = "agrees" if row["agrees"] else _EXPLAIN_POLE.get(printed_kinds[k], "follows from the A entries that differ")
+            rows.append(row)
+    return rows
+
+
+def _nearest_kind(modes, p: complex) -> str:
+    k = int(np.argmin([abs(m.eigenvalue - p) for m in modes]))
+    return modes[k].kind
+
+
+def eq12_summary(rows: list[dict]) -> dict:
+    """Counts of agreeing entries in `eq12_rows` output.
+
+    Args:
+        rows: output of `eq12_rows`.
+
+    Returns:
+        dict with ``n``, ``n_agree`` and (paper model) ``n_reading_agree``, plus the list
+        ``disagree`` of quantities that do not agree.
+
+    Example:
+        >>> # eq12_summary(eq12_rows())["n_agree"]
+    """
+    out = {
+        "n": len(rows),
+        "n_agree": int(sum(r["agrees"] for r in rows)),
+        "disagree": [r["quantity"] for r in rows if not r["agrees"]],
+    }
+    if rows and "reading_agrees" in rows[0]:
+        out["n_reading_agree"] = int(sum(bool(r.get("reading_agrees")) for r in rows))
+    return out
+
+
+__all__ = [
+    "FrozenAtmosphere",
+    "altitude_in_metres",
+    "eq12_linearization",
+    "paper_reading_linearization",
+    "eq12_rows",
+    "eq12_summary",
+    "STATE_NAMES",
+]
