@@ -33,6 +33,22 @@ from ._aero._model import AbstractAeroModel as AbstractAeroModel
 from ._aero._model import AeroCoefficients as AeroCoefficients
 from ._aero._model import Envelope as Envelope
 # (aero section: pressure models, panel engine)
+from ._aero._pressure import AbstractPressureModel as AbstractPressureModel
+from ._aero._pressure import DahlemBuck as DahlemBuck
+from ._aero._pressure import ModifiedNewtonian as ModifiedNewtonian
+from ._aero._pressure import Newtonian as Newtonian
+from ._aero._pressure import TangentCone as TangentCone
+from ._aero._pressure import pressure_model_from_name as pressure_model_from_name
+from ._aero._pressure import stagnation_pressure_coefficient as stagnation_pressure_coefficient
+from ._aero._base_drag import base_pressure_coefficient as base_pressure_coefficient
+from ._aero._base_drag import base_drag_coefficient as base_drag_coefficient
+from ._aero._friction import reynolds_number as reynolds_number
+from ._aero._friction import skin_friction_coefficient as skin_friction_coefficient
+from ._aero._friction import friction_drag_coefficient as friction_drag_coefficient
+from ._aero._coefficients import PanelCoefficients as PanelCoefficients
+from ._aero._panel_model import PanelAeroModel as PanelAeroModel
+from ._aero._panel_model import panel_coefficients as panel_coefficients
+from ._aero._panel_model import panel_grid as panel_grid
 
 # --- fitted models, database, heating ----------------------------------------------------------
 from ._fit._polynomial import PolynomialAeroModel as PolynomialAeroModel

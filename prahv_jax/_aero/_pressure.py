@@ -1,0 +1,235 @@
+"""Surface pressure models: Cp from the sine of the local impact angle (paper Eq. 1-2).
+
+The impact angle delta of a panel is the angle between the free stream and the panel's tangent
+plane, sin(delta) = -n . V_hat (n the outward unit normal). Every model here is a pure function of
+(sin(delta) [-], Mach [-], gamma [-]) returning Cp [-]; leeward panels (sin(delta) <= 0) get
+Cp = 0 (the paper's shadow assumption).
+
+A model is split into a per-condition part (`condition_term`, one scalar per flight condition,
+e.g. the stagnation coefficient K(M)) and a per-panel part (`cp_from_term`), so that the panel
+engine evaluates the Mach-only work once per condition and only cheap arithmetic per triangle.
+The per-panel parts avoid `arcsin`, `sin(4 delta)` and fractional powers: they use
+sin(4 d) = 4 s c (1 - 2 s^2) with c = sqrt(1 - s^2), and x^0.75 = sqrt(x sqrt(x)).
+
+Final models: `DahlemBuck` (default, paper Eq. 1), `ModifiedNewtonian` (K sin^2), `Newtonian`
+(2 sin^2), `TangentCone` (empirical tangent-cone correlation of the HABP code).
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+
+from .. import constants as c
+from .._custom_types import Array, ArrayLike, Float
+
+_S_SWITCH = math.sin(math.radians(c.DAHLEM_BUCK_SWITCH_DEG))
+# Bracket 1 + x^-0.75 <= B_max  <=>  x >= (B_max - 1)^(-4/3), x = sin(4 delta).
+_X_MIN = (c.DAHLEM_BUCK_BRACKET_MAX - 1.0) ** (-4.0 / 3.0)
+
+
+def stagnation_pressure_coefficient(
+    mach: Float[ArrayLike, "*batch"], *, gamma: float = c.GAMMA_AIR
+) -> Float[Array, "*batch"]:
+    """Stagnation pressure coefficient behind a normal shock, K(M) (paper Eq. 2, Rayleigh pitot).
+
+    K = 2 / (gamma M^2) [ ((gamma+1) / (2 gamma M^2 - gamma + 1))^(1/(gamma-1))
+    ((gamma+1) M^2 / 2)^(gamma/(gamma-1)) - 1 ].
+
+    Args:
+        mach: free-stream Mach number [-]; values below 1 are evaluated at M = 1 (the formula
+            assumes a shock), with zero gradient there.
+        gamma: ratio of specific heats [-].
+
+    Returns:
+        K [-]: 1.831671 at Mach 10, 1.837443 at Mach 20, 1.839371 as M -> infinity (gamma 1.4).
+
+    Example:
+        >>> float(stagnation_pressure_coefficient(10.0))
+        1.8316709...
+    """
+    m = jnp.asarray(mach)
+    m = jnp.where(m >= 1.0, m, 1.0)
+    m2 = m * m
+    g = gamma
+    a = ((g + 1.0) / (2.0 * g * m2 - g + 1.0)) ** (1.0 / (g - 1.0))
+    b = (0.5 * (g + 1.0) * m2) ** (g / (g - 1.0))
+    return 2.0 / (g * m2) * (a * b - 1.0)
+
+
+class AbstractPressureModel(eqx.Module):
+    """A surface pressure model Cp(sin(delta), Mach, gamma); subclasses are final.
+
+    Subclasses implement `condition_term` (per flight condition) and `cp_from_term` (per panel).
+    """
+
+    @abc.abstractmethod
+    def condition_term(self, mach: Float[ArrayLike, "*batch"], *, gamma: float = c.GAMMA_AIR) -> Float[Array, "*batch"]:
+        """The per-condition scalar the per-panel formula needs (e.g. K(M)) [-].
+
+        Args:
+            mach: free-stream Mach number [-].
+            gamma: ratio of specific heats [-].
+        """
+
+    @abc.abstractmethod
+    def cp_from_term(self, sin_delta: Float[ArrayLike, "*batch"], term: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
+        """Cp [-] from sin(impact angle) [-] and the per-condition term (broadcast)."""
+
+    def __call__(
+        self,
+        sin_delta: Float[ArrayLike, "*batch"],
+        mach: Float[ArrayLike, "*batch"],
+        *,
+        gamma: float = c.GAMMA_AIR,
+    ) -> Float[Array, "*batch"]:
+        """Pressure coefficient Cp [-] (broadcast over the inputs).
+
+        Args:
+            sin_delta: sine of the impact angle [-], positive on windward panels.
+            mach: free-stream Mach number [-].
+            gamma: ratio of specific heats [-].
+        """
+        return self.cp_from_term(sin_delta, self.condition_term(mach, gamma=gamma))
+
+
+class DahlemBuck(AbstractPressureModel):
+    """Dahlem-Buck pressure model as printed in the paper (Eq. 1), the default.
+
+    Cp = [1 / sin(4 delta)^0.75 + 1] sin^2(delta) for 0 < delta <= 22.5 deg, K(M) sin^2(delta)
+    above (K from Eq. 2), 0 on leeward panels. The bracket diverges as delta -> 0; like the HABP
+    implementation it is bounded by 5 (reached at delta = 2.27 deg), so Cp = 5 sin^2(delta) on
+    very shallow panels and Cp and dCp/d(delta) are finite everywhere. Note the paper's choice of
+    K (not 2) above 22.5 deg makes Cp jump by (2 - K) sin^2(22.5 deg) there.
+
+    Example:
+        >>> float(DahlemBuck()(0.2, 10.0))  # sin(delta) = 0.2
+        0.0785...
+    """
+
+    def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
+        """K(M) [-] (Eq. 2) for each condition."""
+        return stagnation_pressure_coefficient(mach, gamma=gamma)
+
+    def cp_from_term(self, sin_delta, term):
+        """Cp [-] from sin(delta) [-] and K [-] (no arcsin: sin(4 d) from identities)."""
+        s = jnp.maximum(jnp.asarray(sin_delta), 0.0)
+        sb = jnp.minimum(s, _S_SWITCH)  # keeps c >= cos(22.5 deg) and the unused branch finite
+        s2b = sb * sb
+        x = 4.0 * sb * jnp.sqrt(1.0 - s2b) * (1.0 - 2.0 * s2b)  # sin(4 delta)
+        x = jnp.maximum(x, _X_MIN)  # bracket <= DAHLEM_BUCK_BRACKET_MAX
+        bracket = 1.0 + 1.0 / jnp.sqrt(x * jnp.sqrt(x))
+        return jnp.where(s > _S_SWITCH, term, bracket) * (s * s)
+
+
+class ModifiedNewtonian(AbstractPressureModel):
+    """Modified Newtonian (Lees): Cp = K(M) sin^2(delta) on windward panels, 0 leeward.
+
+    Example:
+        >>> float(ModifiedNewtonian()(1.0, 10.0))
+        1.8316709...
+    """
+
+    def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
+        """K(M) [-] (Eq. 2) for each condition."""
+        return stagnation_pressure_coefficient(mach, gamma=gamma)
+
+    def cp_from_term(self, sin_delta, term):
+        """Cp = K s^2 [-] for s = sin(delta) > 0, else 0."""
+        s = jnp.maximum(jnp.asarray(sin_delta), 0.0)
+        return term * (s * s)
+
+
+class Newtonian(AbstractPressureModel):
+    """Classical Newtonian: Cp = 2 sin^2(delta) on windward panels, 0 leeward (Mach-free).
+
+    Example:
+        >>> float(Newtonian()(0.5, 10.0))
+        0.5
+    """
+
+    def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
+        """The constant 2 [-], of the shape of `mach`."""
+        return jnp.full(jnp.shape(mach), 2.0, jnp.result_type(mach, float))
+
+    def cp_from_term(self, sin_delta, term):
+        """Cp = 2 s^2 [-] for s = sin(delta) > 0, else 0."""
+        s = jnp.maximum(jnp.asarray(sin_delta), 0.0)
+        return term * (s * s)
+
+
+class TangentCone(AbstractPressureModel):
+    """Empirical tangent-cone correlation (HABP; Gentry, Smyth & Oliver 1973).
+
+    M_n = (0.87 M - 0.554) sin(delta) + 0.53,  Cp = 48 M_n^2 sin^2(delta) / (23 M_n^2 - 5).
+    Within 1.5% of exact Taylor-Maccoll cone pressures for Mach 6-20 and 5-15 deg cones
+    (tests/test_pressure.py); tends to (48/23) sin^2(delta) in the hypersonic limit.
+    Leeward panels get 0. Valid for M > 0.64, where the denominator stays >= 1.46.
+
+    Example:
+        >>> round(float(TangentCone()(0.17364817766693, 10.0)), 4)  # 10 deg cone, Mach 10
+        0.0668
+    """
+
+    def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
+        """0.87 M - 0.554 [-] for each condition (gamma is not used by the correlation)."""
+        a, b = c.TANGENT_CONE_COEFFS[0], c.TANGENT_CONE_COEFFS[1]
+        return a * jnp.asarray(mach, jnp.result_type(mach, float)) - b
+
+    def cp_from_term(self, sin_delta, term):
+        """Cp [-] from sin(delta) [-] and the term 0.87 M - 0.554 [-]."""
+        _, _, cc, d, e, f = c.TANGENT_CONE_COEFFS
+        s = jnp.maximum(jnp.asarray(sin_delta), 0.0)
+        mn2 = (term * s + cc) ** 2
+        s2 = s * s
+        return d * mn2 * s2 / jnp.maximum(e * mn2 - f, 1e-3)
+
+
+PRESSURE_MODELS: dict[str, type[AbstractPressureModel]] = {
+    "dahlem-buck": DahlemBuck,
+    "modified-newtonian": ModifiedNewtonian,
+    "newtonian": Newtonian,
+    "tangent-cone": TangentCone,
+}
+"""CLI names of the pressure models."""
+
+
+def pressure_model_from_name(name: str) -> AbstractPressureModel:
+    """The pressure model called `name` (one of `PRESSURE_MODELS`).
+
+    Raises:
+        PrahvInputError: unknown name.
+
+    Example:
+        >>> pressure_model_from_name("newtonian")
+        Newtonian()
+    """
+    from .._errors import PrahvInputError
+
+    try:
+        return PRESSURE_MODELS[name]()
+    except KeyError:
+        raise PrahvInputError(
+            f"unknown pressure model {name!r} (valid: {', '.join(PRESSURE_MODELS)})"
+        ) from None
+
+
+def dahlem_buck_reference(sin_delta: Float[ArrayLike, "*batch"], mach: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
+    """Straightforward Dahlem-Buck with `arcsin` and `sin(4 delta)**0.75` (for tests/benchmarks).
+
+    Same values as `DahlemBuck` (values only; not meant for gradients at delta = 0).
+
+    Args:
+        sin_delta: sine of the impact angle [-].
+        mach: Mach number [-].
+    """
+    s = jnp.asarray(sin_delta)
+    delta = jnp.arcsin(jnp.clip(s, -1.0, 1.0))
+    x = jnp.sin(4.0 * jnp.where(delta > 0, delta, 1.0))
+    bracket = jnp.minimum(1.0 / x**0.75 + 1.0, c.DAHLEM_BUCK_BRACKET_MAX)
+    k = stagnation_pressure_coefficient(mach)
+    cp = jnp.where(delta > math.radians(c.DAHLEM_BUCK_SWITCH_DEG), k, bracket) * jnp.sin(delta) ** 2
+    return jnp.where(delta > 0, cp, 0.0)
