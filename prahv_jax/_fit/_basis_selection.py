@@ -123,6 +123,7 @@ def select_basis(
     seed: int = 0,
     max_terms: int = 24,
     min_improvement: float = 0.01,
+    max_samples: int = 50_000,
 ) -> SelectionResult:
     """Greedy forward selection of monomials by k-fold cross-validated RMS error.
 
@@ -133,7 +134,10 @@ def select_basis(
         folds: number of cross-validation folds (>= 2).
         seed: seed of the random fold assignment.
         max_terms: most terms in the result (constant included).
-        min_improvement: stop when one more term lowers the CV RMS by less than this fraction.
+        min_improvement: stop when one more term lowers the CV RMS by less than this fraction,
+            or once the CV RMS is below 1e-9 of the data's standard deviation (exact fit).
+        max_samples: select on a fixed random subset of at most this many points (the final
+            `fit_basis` uses all of them).
 
     Returns:
         A `SelectionResult`; refit its basis with `fit_basis` for coefficients and statistics.
@@ -148,6 +152,10 @@ def select_basis(
         raise PrahvInputError(f"folds must be >= 2, got {folds}")
     inputs = np.asarray(inputs, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64).ravel()
+    if y.size > max_samples:
+        pick = np.sort(np.random.default_rng(seed + 1).choice(y.size, max_samples, replace=False))
+        inputs, y = inputs[pick], y[pick]
+    floor = 1e-9 * float(np.std(y))
     cands = tuple(candidates) if candidates is not None else candidate_basis()
     if CONSTANT not in cands:
         cands = (CONSTANT,) + cands
@@ -162,7 +170,7 @@ def select_basis(
     stats = _fold_grams(x, y, fold, folds)
     chosen = [cands.index(CONSTANT)]
     history = [_cv_rms(chosen, *stats)]
-    while len(chosen) < min(max_terms, len(cands)):
+    while len(chosen) < min(max_terms, len(cands)) and history[-1] > floor:
         scores = [
             (_cv_rms(chosen + [i], *stats), i) for i in range(len(cands)) if i not in chosen
         ]

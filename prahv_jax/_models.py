@@ -1,0 +1,198 @@
+"""Aero models by name: ``paper``, ``panel`` and ``fit`` (the resolver the CLIs use).
+
+- ``paper``: the paper's Eq. 8-9 model (`paper_model`, S_ref = 0.9755 m^2, L_ref = 1 m).
+- ``panel``: the panel engine on the default geometry (`GeometryParams()`), x_cg = 0.7 L.
+- ``fit``: the paper-form (Eq. 8) least-squares fit of the project's own panel database on the
+  ``coarse`` grid (`grid_by_name`), at the requested mesh resolution. The fitted coefficients are
+  cached as JSON under the user cache folder (``$PRAHV_CACHE_DIR``, else
+  ``$XDG_CACHE_HOME/prahv_jax``, else ``~/.cache/prahv_jax``), keyed by a hash of every input
+  (grid, geometry, mesh resolution, pressure model, x_cg, package version), so only the first
+  call pays for the sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import jax.numpy as jnp
+
+from . import constants as c
+from ._aero._model import AbstractAeroModel, Envelope
+from ._atomic import atomic_write_text
+from ._errors import PrahvInputError
+from ._fit._paper import paper_model
+from ._fit._polynomial import PolynomialAeroModel
+
+MODEL_NAMES: tuple[str, str, str] = ("paper", "fit", "panel")
+
+
+def cache_dir() -> Path:
+    """Folder for cached fits: ``$PRAHV_CACHE_DIR``, ``$XDG_CACHE_HOME/prahv_jax`` or ``~/.cache/prahv_jax``."""
+    if os.environ.get("PRAHV_CACHE_DIR"):
+        return Path(os.environ["PRAHV_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "prahv_jax"
+
+
+def panel_model(
+    *,
+    resolution: str = "coarse",
+    x_cg: float = c.PAPER_XCG_FRACTION,
+    pressure_model: str = "dahlem-buck",
+    params=None,
+):
+    """The panel aero model of a geometry (default `GeometryParams()`).
+
+    Args:
+        resolution: mesh resolution name of the panel engine (``coarse``, ``default``, ``fine``).
+        x_cg: centre of mass as a fraction of the body length [-].
+        pressure_model: pressure-model name (`PRESSURE_MODELS`).
+        params: `GeometryParams` (default the paper vehicle).
+
+    Returns:
+        A `PanelAeroModel`.
+    """
+    return _make_panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, params=params)
+
+
+def _make_panel_model(*, resolution, x_cg, pressure_model, params):
+    raise NotImplementedError("panel engine not wired yet")
+
+
+def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float) -> dict:
+    """Database attributes describing a panel model (references, geometry, mesh, version).
+
+    Args:
+        model: a `PanelAeroModel`.
+        resolution: its mesh resolution name.
+        pressure_model: its pressure-model name.
+        x_cg: its centre of mass as a fraction of the body length [-].
+
+    Returns:
+        Dict of attributes (numbers, strings, nested dicts for the geometry).
+    """
+    raise NotImplementedError("panel engine not wired yet")
+
+
+def _model_to_json(model: PolynomialAeroModel, stats: dict) -> str:
+    env = model.envelope
+    return json.dumps(
+        {
+            "basis_cl": [list(m) for m in model.basis_cl],
+            "basis_cd": [list(m) for m in model.basis_cd],
+            "basis_cm": [list(m) for m in model.basis_cm],
+            "coef_cl": [float(v) for v in model.coef_cl],
+            "coef_cd": [float(v) for v in model.coef_cd],
+            "coef_cm": [float(v) for v in model.coef_cm],
+            "s_ref": float(model.s_ref),
+            "l_ref": float(model.l_ref),
+            "envelope": {k: list(getattr(env, k)) for k in ("mach", "alpha", "elevator", "altitude")},
+            "name": model.name,
+            "statistics": stats,
+        },
+        indent=1,
+    )
+
+
+def _model_from_json(text: str) -> PolynomialAeroModel:
+    d = json.loads(text)
+    return PolynomialAeroModel(
+        basis_cl=tuple(tuple(m) for m in d["basis_cl"]),
+        basis_cd=tuple(tuple(m) for m in d["basis_cd"]),
+        basis_cm=tuple(tuple(m) for m in d["basis_cm"]),
+        coef_cl=jnp.asarray(d["coef_cl"]),
+        coef_cd=jnp.asarray(d["coef_cd"]),
+        coef_cm=jnp.asarray(d["coef_cm"]),
+        s_ref=d["s_ref"],
+        l_ref=d["l_ref"],
+        valid=Envelope(**{k: tuple(v) for k, v in d["envelope"].items()}),
+        name=d["name"],
+    )
+
+
+def fitted_panel_model(
+    *,
+    resolution: str = "coarse",
+    x_cg: float = c.PAPER_XCG_FRACTION,
+    pressure_model: str = "dahlem-buck",
+    grid: str = "coarse",
+    basis: str = "paper",
+    use_cache: bool = True,
+) -> PolynomialAeroModel:
+    """Least-squares fit of the project's own panel database (cached on disk).
+
+    Args:
+        resolution: mesh resolution of the panel model.
+        x_cg: centre of mass as a fraction of the body length [-].
+        pressure_model: pressure-model name.
+        grid: sweep grid name (`grid_by_name`).
+        basis: ``"paper"`` (Eq. 8) or ``"auto"`` (cross-validated).
+        use_cache: read and write the cache folder (`cache_dir`).
+
+    Returns:
+        A `PolynomialAeroModel` on the panel model's S_ref and L_ref.
+    """
+    from ._database import database_hash, grid_by_name, panel_chunk_evaluator, run_sweep
+    from ._fit._least_squares import fit_database
+
+    model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
+    attrs = panel_attrs(model, resolution=resolution, pressure_model=pressure_model, x_cg=x_cg)
+    g = grid_by_name(grid)
+    key = f"fit-{basis}-{database_hash(g, attrs)}.json"
+    path = cache_dir() / key
+    if use_cache and path.is_file():
+        try:
+            return _model_from_json(path.read_text())
+        except (OSError, ValueError, KeyError, TypeError):
+            pass  # a damaged cache entry is recomputed
+    ds = run_sweep(panel_chunk_evaluator(model), g, attrs=attrs, chunk_size=len(g.mach), progress=False)
+    fitted = fit_database(ds, basis=basis, name=f"fit-{basis}")
+    if use_cache:
+        try:
+            atomic_write_text(path, _model_to_json(fitted.model, fitted.as_dict()))
+        except OSError:
+            pass  # a read-only cache folder only costs speed
+    return fitted.model
+
+
+def aero_model_by_name(
+    name: str,
+    *,
+    resolution: str = "coarse",
+    x_cg: float = c.PAPER_XCG_FRACTION,
+    pressure_model: str = "dahlem-buck",
+    use_cache: bool = True,
+) -> AbstractAeroModel:
+    """Resolve an aero model by name: ``paper``, ``fit`` or ``panel``.
+
+    Args:
+        name: ``"paper"`` (Eq. 8-9), ``"fit"`` (Eq. 8 fitted to the project's panel database on
+            the coarse grid, cached) or ``"panel"`` (the panel engine itself).
+        resolution: mesh resolution for ``fit`` and ``panel``.
+        x_cg: centre of mass as a fraction of the body length [-] for ``fit`` and ``panel``
+            (the paper model is fixed at 0.7).
+        pressure_model: pressure-model name for ``fit`` and ``panel``.
+        use_cache: allow the on-disk cache of fitted coefficients.
+
+    Returns:
+        An `AbstractAeroModel`.
+
+    Raises:
+        PrahvInputError: unknown name, or x_cg != 0.7 for the paper model.
+
+    Example:
+        >>> m = aero_model_by_name("paper")
+        >>> m.s_ref
+        0.9755
+    """
+    if name not in MODEL_NAMES:
+        raise PrahvInputError(f"unknown aero model {name!r}; valid: {', '.join(MODEL_NAMES)}")
+    if name == "paper":
+        if abs(x_cg - c.PAPER_XCG_FRACTION) > 1e-12:
+            raise PrahvInputError(f"the paper model is fixed at x_cg = {c.PAPER_XCG_FRACTION}; use 'fit' or 'panel' for x_cg = {x_cg}")
+        return paper_model()
+    if name == "panel":
+        return panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
+    return fitted_panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, use_cache=use_cache)

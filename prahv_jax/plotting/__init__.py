@@ -1,0 +1,1 @@
+"""Plotting: matplotlib figures (Agg backend, PNG)."""
