@@ -27,6 +27,20 @@ from ._geometry._mesh import Mesh as Mesh
 from ._geometry._mesh import Topology as Topology
 from ._geometry._mesh import elevator_rotation as elevator_rotation
 # (geometry section: parameters, mesh builder, quantities, io)
+from ._geometry._mesh import FIN_ROOT as FIN_ROOT
+from ._geometry._parameters import GeometryParams as GeometryParams
+from ._geometry._profile import profile_radius as profile_radius
+from ._geometry._profile import nose_shape as nose_shape
+from ._geometry._profile import body_reference as body_reference
+from ._geometry._fins import fin_reference as fin_reference
+from ._geometry._assembly import Resolution as Resolution
+from ._geometry._assembly import resolution_preset as resolution_preset
+from ._geometry._assembly import build_mesh as build_mesh
+from ._geometry._quantities import PanelGeometry as PanelGeometry
+from ._geometry._quantities import MeshProperties as MeshProperties
+from ._geometry._quantities import triangle_geometry as triangle_geometry
+from ._geometry._quantities import panel_geometry as panel_geometry
+from ._geometry._quantities import mesh_properties as mesh_properties
 
 # --- aerodynamics -------------------------------------------------------------------------
 from ._aero._model import AbstractAeroModel as AbstractAeroModel

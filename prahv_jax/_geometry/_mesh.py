@@ -6,7 +6,8 @@ The free-stream direction at angle of attack alpha is V_hat = (cos alpha, 0, sin
 
 A `Mesh` holds differentiable vertex positions and a static `Topology` (faces and a tag per
 face). Tags: BODY (surface of revolution), BASE (flat base disc), FIN_FIXED (vertical fins),
-FIN_MOVING (the horizontal pair, rotated by the elevator about the hinge line).
+FIN_MOVING (the horizontal pair, rotated by the elevator about the hinge line), FIN_ROOT (the
+hidden root cap closing each fin shell; not wetted, ignored by aerodynamics).
 """
 
 from __future__ import annotations
@@ -21,7 +22,12 @@ BODY: int = 0
 BASE: int = 1
 FIN_FIXED: int = 2
 FIN_MOVING: int = 3
-TAG_NAMES: dict[int, str] = {BODY: "body", BASE: "base", FIN_FIXED: "fin_fixed", FIN_MOVING: "fin_moving"}
+FIN_ROOT: int = 4
+"""Root cap of a fin shell, on or just inside the body surface: closes the fin's shell, is not
+wetted, and aerodynamics must ignore it."""
+TAG_NAMES: dict[int, str] = {
+    BODY: "body", BASE: "base", FIN_FIXED: "fin_fixed", FIN_MOVING: "fin_moving", FIN_ROOT: "fin_root"
+}
 
 
 class Topology:
