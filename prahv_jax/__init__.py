@@ -41,6 +41,9 @@ from ._geometry._quantities import MeshProperties as MeshProperties
 from ._geometry._quantities import triangle_geometry as triangle_geometry
 from ._geometry._quantities import panel_geometry as panel_geometry
 from ._geometry._quantities import mesh_properties as mesh_properties
+from ._geometry._io import to_trimesh as to_trimesh
+from ._geometry._io import save_mesh as save_mesh
+from ._geometry._io import load_mesh as load_mesh
 
 # --- aerodynamics -------------------------------------------------------------------------
 from ._aero._model import AbstractAeroModel as AbstractAeroModel

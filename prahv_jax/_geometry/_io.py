@@ -1,0 +1,187 @@
+"""trimesh interop: export a `Mesh` to trimesh / STL / OBJ, import a user's closed triangle mesh.
+
+Imported meshes follow the body frame: x is the body axis, the nose points to -x (the free
+stream comes from -x). The mesh is translated along x so that its most forward point is at
+x = 0 (the package's convention: moments are taken about x_cg = fraction * length from the
+nose); y and z are kept. Tags: faces on the base plane (all three vertices within 1e-6 of the
+largest x, outward normal within 1e-6 of +x) are BASE, every other face is BODY (fins of an
+imported mesh are not recognised; they count as body surface and cannot be deflected).
+
+Our own meshes written to STL lose their tags and fin-root caps become ordinary faces, so read
+them back for inspection, not for aerodynamics with fins; keep `build_mesh` for that.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+from .._atomic import atomic_write_bytes, check_overwrite
+from .._errors import PrahvInputError
+from ._mesh import BASE, BODY, Mesh, Topology
+
+MESH_SUFFIXES: tuple[str, ...] = (".stl", ".obj")
+"""File types `save_mesh` writes (by suffix)."""
+LOAD_SUFFIXES: tuple[str, ...] = (".stl", ".obj", ".ply", ".off")
+"""File types `load_mesh` reads (by suffix)."""
+
+
+def to_trimesh(mesh: Mesh):
+    """The mesh as a `trimesh.Trimesh` (no vertex merging; tags in ``face_attributes["tag"]``).
+
+    Args:
+        mesh: a `Mesh` (vertices [m]).
+
+    Returns:
+        A `trimesh.Trimesh` sharing the topology.
+
+    Example:
+        >>> from prahv_jax import build_mesh
+        >>> to_trimesh(build_mesh(resolution="coarse")).is_watertight
+        True
+    """
+    import trimesh
+
+    return trimesh.Trimesh(
+        vertices=np.asarray(mesh.vertices, dtype=float),
+        faces=np.asarray(mesh.faces),
+        face_attributes={"tag": np.asarray(mesh.tags)},
+        process=False,
+    )
+
+
+def save_mesh(mesh: Mesh, path: str | os.PathLike, *, force: bool = False) -> Path:
+    """Write `mesh` to an STL (binary) or OBJ file, chosen by the suffix, atomically.
+
+    Args:
+        mesh: the mesh [m].
+        path: output file, ending in .stl or .obj.
+        force: overwrite an existing file.
+
+    Returns:
+        The path written.
+
+    Raises:
+        PrahvInputError: unsupported suffix, or the file exists and `force` is False.
+
+    Example:
+        >>> from prahv_jax import build_mesh
+        >>> save_mesh(build_mesh(resolution="coarse"), "prahv.stl", force=True)  # doctest: +SKIP
+        PosixPath('prahv.stl')
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise PrahvInputError(f"cannot write {p}: unknown mesh suffix {p.suffix!r} (valid: {', '.join(MESH_SUFFIXES)})")
+    check_overwrite(p, force=force)
+    data = to_trimesh(mesh).export(file_type=suffix[1:])
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    return atomic_write_bytes(p, data)
+
+
+def _edge_defects(faces: np.ndarray) -> tuple[int, int]:
+    """Numbers of boundary edges (one face) and non-manifold edges (more than two faces)."""
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int(np.sum(counts == 1)), int(np.sum(counts > 2))
+
+
+def check_closed_mesh(vertices: np.ndarray, faces: np.ndarray, *, name: str = "mesh") -> None:
+    """Raise `PrahvInputError` naming the first defect of a triangle mesh, if any.
+
+    Checks, in order: at least 4 triangles, finite vertices, no degenerate (zero-area, relative
+    to the bounding box) triangles, watertight (every edge shared by exactly two faces),
+    consistent winding, outward winding (positive enclosed volume).
+
+    Args:
+        vertices: (vert, 3) [m].
+        faces: (tri, 3) vertex indices.
+        name: what to call the mesh in messages (e.g. the file name).
+
+    Example:
+        >>> import numpy as np
+        >>> check_closed_mesh(np.eye(3), np.array([[0, 1, 2]]))
+        Traceback (most recent call last):
+        ...
+        prahv_jax._errors.PrahvInputError: mesh has 1 triangle(s); a closed surface needs at least 4
+    """
+    import trimesh
+
+    vertices = np.asarray(vertices, dtype=float)
+    faces = np.asarray(faces)
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) < 4:
+        raise PrahvInputError(f"{name} has {len(faces)} triangle(s); a closed surface needs at least 4")
+    if not np.all(np.isfinite(vertices)):
+        raise PrahvInputError(f"{name} has non-finite vertex coordinates")
+    tri = vertices[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area2 = np.linalg.norm(cross, axis=1)
+    scale = float(np.ptp(vertices, axis=0).max())
+    bad = np.flatnonzero(area2 <= 1e-12 * scale**2)
+    if len(bad):
+        raise PrahvInputError(
+            f"{name} has {len(bad)} degenerate (zero-area) triangle(s), first at face {int(bad[0])}"
+        )
+    n_boundary, n_nonmanifold = _edge_defects(faces)
+    if n_boundary or n_nonmanifold:
+        raise PrahvInputError(
+            f"{name} is not watertight: {n_boundary} boundary edge(s) (holes) and "
+            f"{n_nonmanifold} non-manifold edge(s); a closed surface has every edge in exactly two faces"
+        )
+    tm = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+    if not tm.is_winding_consistent:
+        raise PrahvInputError(f"{name} has inconsistent winding: some neighbouring faces are oriented oppositely")
+    volume = float(np.sum(tri[:, 0] * np.cross(tri[:, 1], tri[:, 2])) / 6.0)
+    if not volume > 0.0:
+        raise PrahvInputError(
+            f"{name} is wound inward (enclosed volume {volume:.6g} m^3 <= 0); flip its face orientation"
+        )
+
+
+def load_mesh(path: str | os.PathLike, *, shift_nose_to_origin: bool = True) -> Mesh:
+    """Read a closed triangle mesh (STL, OBJ, PLY, OFF) as a `Mesh` in the body frame.
+
+    Args:
+        path: the file; x is the body axis, nose toward -x, lengths in metres.
+        shift_nose_to_origin: translate along x so that min x = 0.
+
+    Returns:
+        A `Mesh` with tags BASE (faces on the flat base plane at max x facing +x) and BODY.
+
+    Raises:
+        PrahvInputError: unreadable file, or a mesh that is not closed, not consistently and
+            outwardly wound, or has degenerate triangles (the message names the defect).
+
+    Example:
+        >>> mesh = load_mesh("vehicle.stl")  # doctest: +SKIP
+    """
+    import trimesh
+
+    p = Path(path)
+    if not p.is_file():
+        raise PrahvInputError(f"mesh file {p} does not exist")
+    if p.suffix.lower() not in LOAD_SUFFIXES:
+        raise PrahvInputError(f"cannot read {p}: unknown mesh suffix {p.suffix!r} (valid: {', '.join(LOAD_SUFFIXES)})")
+    try:
+        tm = trimesh.load(str(p), force="mesh", process=True)
+    except Exception as exc:  # noqa: BLE001 - any parser failure is a bad input file
+        raise PrahvInputError(f"could not read {p} as a triangle mesh ({type(exc).__name__}: {exc})") from None
+    vertices = np.asarray(getattr(tm, "vertices", np.zeros((0, 3))), dtype=float)
+    faces = np.asarray(getattr(tm, "faces", np.zeros((0, 3), int)))
+    if len(faces) == 0:
+        raise PrahvInputError(f"{p} contains no triangles")
+    check_closed_mesh(vertices, faces, name=str(p))
+    if shift_nose_to_origin:
+        vertices = vertices - np.array([vertices[:, 0].min(), 0.0, 0.0])
+    tri = vertices[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    nx = cross[:, 0] / np.linalg.norm(cross, axis=1)
+    x_max = vertices[:, 0].max()
+    tol = 1e-6 * max(float(np.ptp(vertices[:, 0])), 1e-12)
+    on_base = np.all(tri[:, :, 0] >= x_max - tol, axis=1) & (nx > 1.0 - 1e-6)
+    tags = np.where(on_base, BASE, BODY).astype(np.int8)
+    return Mesh(vertices=jnp.asarray(vertices), topology=Topology(faces, tags))
