@@ -235,10 +235,10 @@ def panel_chunk_evaluator(model) -> ChunkEvaluator:
         ``evaluate(mach, alpha_deg, elevator_deg, altitude_km) -> {name: (nM, na, nd, nh)}`` in SI
         internally (radians, metres), every `DATABASE_VARIABLES` entry filled.
     """
-    from ._aero import _panel  # noqa: PLC0415 - the panel engine is optional at import time
+    from ._aero._panel_model import panel_grid
 
     def evaluate(mach, alpha_deg, elevator_deg, altitude_km):
-        out = _panel.panel_grid(
+        out = panel_grid(
             model,
             jnp.asarray(mach, dtype=float),
             jnp.asarray(alpha_deg, dtype=float) * units.DEG,

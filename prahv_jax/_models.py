@@ -12,11 +12,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
 
 import jax.numpy as jnp
+import numpy as np
 
 from . import constants as c
 from ._aero._model import AbstractAeroModel, Envelope
@@ -26,6 +28,7 @@ from ._fit._paper import paper_model
 from ._fit._polynomial import PolynomialAeroModel
 
 MODEL_NAMES: tuple[str, str, str] = ("paper", "fit", "panel")
+RESOLUTIONS: tuple[str, str, str] = ("coarse", "default", "fine")
 
 
 def cache_dir() -> Path:
@@ -58,10 +61,27 @@ def panel_model(
 
 
 def _make_panel_model(*, resolution, x_cg, pressure_model, params):
-    raise NotImplementedError("panel engine not wired yet")
+    from ._aero._panel_model import PanelAeroModel
+    from ._aero._pressure import pressure_model_from_name
+    from ._geometry._parameters import GeometryParams
+    from ._validation import check_range
+
+    if resolution not in RESOLUTIONS:
+        raise PrahvInputError(f"unknown resolution {resolution!r}; valid: {', '.join(RESOLUTIONS)}")
+    check_range("x_cg", x_cg, 0.0, 1.0, unit="of the body length")
+    params = GeometryParams() if params is None else params
+    return PanelAeroModel(params, resolution=resolution, x_cg=x_cg, pressure_model=pressure_model_from_name(pressure_model))
 
 
-def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float) -> dict:
+def _geometry_dict(params) -> dict:
+    out = {}
+    for f in dataclasses.fields(params):
+        v = getattr(params, f.name)
+        out[f.name] = v if isinstance(v, str) else float(np.asarray(v))
+    return out
+
+
+def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float, params=None) -> dict:
     """Database attributes describing a panel model (references, geometry, mesh, version).
 
     Args:
@@ -69,11 +89,32 @@ def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float) -> 
         resolution: its mesh resolution name.
         pressure_model: its pressure-model name.
         x_cg: its centre of mass as a fraction of the body length [-].
+        params: its `GeometryParams` (default the paper vehicle).
 
     Returns:
         Dict of attributes (numbers, strings, nested dicts for the geometry).
     """
-    raise NotImplementedError("panel engine not wired yet")
+    from . import __version__
+    from ._geometry._parameters import GeometryParams
+
+    return {
+        "model": "panel",
+        "S_ref_m2": float(np.asarray(model.s_ref)),
+        "L_ref_m": float(np.asarray(model.l_ref)),
+        "x_cg": float(x_cg),
+        "x_cg_m": float(x_cg * np.asarray(model.body_length)),
+        "z_cg_m": float(np.asarray(model.z_cg)),
+        "body_length_m": float(np.asarray(model.body_length)),
+        "S_wet_m2": float(np.asarray(model.s_wet)),
+        "S_base_m2": float(np.asarray(model.s_base)),
+        "triangles": int(model.n_tri),
+        "resolution": resolution,
+        "pressure_model": pressure_model,
+        "base_drag": int(model.base_drag),
+        "friction": int(model.friction),
+        "geometry": _geometry_dict(GeometryParams() if params is None else params),
+        "prahv_jax_version": __version__,
+    }
 
 
 def _model_to_json(model: PolynomialAeroModel, stats: dict) -> str:

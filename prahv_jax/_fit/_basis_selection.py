@@ -1,8 +1,8 @@
 """A richer polynomial basis chosen by k-fold cross-validation (greedy forward selection).
 
-Candidates: every monomial Mach^i alpha^j elevator^k H^l with i <= 3, j + k <= 3 and l <= 2
-(``candidate_basis``; 1/Mach terms are not representable by the integer-exponent
-`PolynomialAeroModel` and are left out). Starting from the constant, each step adds the
+Candidates: every monomial Mach^i alpha^j elevator^k H^l with -2 <= i <= 3, j + k <= 3 and
+l <= 3 (``candidate_basis``, 240 terms; the inverse Mach powers follow base drag, Eq. 4, and are
+finite since Mach >= 1.5 in every model's envelope). Starting from the constant, each step adds the
 candidate that lowers the k-fold cross-validated RMS error most; it stops when the relative
 improvement falls below `min_improvement` or `max_terms` is reached.
 
@@ -26,12 +26,18 @@ from ._polynomial import Basis, monomial_name
 CONSTANT = (0, 0, 0, 0)
 
 
-def candidate_basis(*, max_mach: int = 3, max_control: int = 3, max_altitude: int = 2) -> Basis:
-    """All monomials with Mach degree <= max_mach, alpha+elevator degree <= max_control and
-    altitude degree <= max_altitude, constant first.
+def candidate_basis(
+    *, max_mach: int = 3, min_mach: int = -2, max_control: int = 3, max_altitude: int = 3
+) -> Basis:
+    """All monomials with Mach power in [min_mach, max_mach], alpha+elevator degree <= max_control
+    and altitude degree <= max_altitude, constant first.
+
+    Negative Mach powers (1/M, 1/M^2: the shape of base drag, Eq. 4) are finite in the whole
+    envelope (Mach >= 1.5); other inputs only get non-negative powers.
 
     Args:
         max_mach: highest Mach power.
+        min_mach: lowest Mach power (<= 0).
         max_control: highest total power of alpha and elevator.
         max_altitude: highest altitude power.
 
@@ -39,12 +45,12 @@ def candidate_basis(*, max_mach: int = 3, max_control: int = 3, max_altitude: in
         Tuple of exponent tuples on (Mach, alpha_deg, elevator_deg, H_km).
 
     Example:
-        >>> len(candidate_basis(max_mach=1, max_control=1, max_altitude=0))
+        >>> len(candidate_basis(max_mach=1, min_mach=0, max_control=1, max_altitude=0))
         6
     """
     out = [CONSTANT]
     for i, j, k, l in itertools.product(
-        range(max_mach + 1), range(max_control + 1), range(max_control + 1), range(max_altitude + 1)
+        range(min(min_mach, 0), max_mach + 1), range(max_control + 1), range(max_control + 1), range(max_altitude + 1)
     ):
         if j + k <= max_control and (i, j, k, l) != CONSTANT:
             out.append((i, j, k, l))
@@ -130,7 +136,7 @@ def select_basis(
     Args:
         inputs: (n, 4) array of (Mach [-], alpha [deg], elevator [deg], H [km]).
         y: (n,) data to model.
-        candidates: candidate monomials (default `candidate_basis()`, 120 terms).
+        candidates: candidate monomials (default `candidate_basis()`, 240 terms).
         folds: number of cross-validation folds (>= 2).
         seed: seed of the random fold assignment.
         max_terms: most terms in the result (constant included).

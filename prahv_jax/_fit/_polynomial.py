@@ -1,6 +1,7 @@
 """Polynomial aero model in the paper's engineering inputs (Mach, alpha_deg, elevator_deg, H_km).
 
-A basis is a tuple of monomials, each a tuple of four non-negative integer exponents on
+A basis is a tuple of monomials, each a tuple of four integer exponents (negative only for Mach,
+which is >= 1.5 in every envelope) on
 (Mach [-], alpha [deg], elevator [deg], altitude [km]). The model evaluates
 C = sum_k coef_k * prod_j x_j ** e_kj with integer powers (`lax.integer_pow`), so values and
 gradients are finite everywhere, including x = 0.
@@ -24,7 +25,7 @@ INPUT_NAMES: tuple[str, str, str, str] = ("mach", "alpha_deg", "elevator_deg", "
 
 def monomial_name(m: Monomial) -> str:
     """Human-readable name of a monomial, e.g. ``mach^2*elevator_deg`` (``1`` for the constant)."""
-    parts = [n if e == 1 else f"{n}^{e}" for n, e in zip(INPUT_NAMES, m) if e > 0]
+    parts = [n if e == 1 else f"{n}^{e}" for n, e in zip(INPUT_NAMES, m) if e != 0]
     return "*".join(parts) if parts else "1"
 
 
