@@ -72,6 +72,36 @@ from ._fit._polynomial import PolynomialAeroModel as PolynomialAeroModel
 from ._fit._polynomial import design_matrix as design_matrix
 from ._fit._paper import paper_model as paper_model
 # (database / fit / heating section)
+from ._database import SweepGrid as SweepGrid
+from ._database import grid_by_name as grid_by_name
+from ._database import make_grid as make_grid
+from ._database import run_sweep as run_sweep
+from ._database import model_chunk_evaluator as model_chunk_evaluator
+from ._database import panel_chunk_evaluator as panel_chunk_evaluator
+from ._database import load_database as load_database
+from ._database import save_netcdf as save_netcdf
+from ._database import save_mat as save_mat
+from ._fit._least_squares import FitResult as FitResult
+from ._fit._least_squares import FittedModels as FittedModels
+from ._fit._least_squares import fit_basis as fit_basis
+from ._fit._least_squares import fit_database as fit_database
+from ._fit._least_squares import regress_statistics as regress_statistics
+from ._fit._basis_selection import SelectionResult as SelectionResult
+from ._fit._basis_selection import candidate_basis as candidate_basis
+from ._fit._basis_selection import cross_validated_rms as cross_validated_rms
+from ._fit._basis_selection import select_basis as select_basis
+from ._fit._comparison import compare_with_paper as compare_with_paper
+from ._fit._comparison import reference_factors as reference_factors
+from ._heating import FlightCorridor as FlightCorridor
+from ._heating import HeatingFit as HeatingFit
+from ._heating import fit_heating_coefficient as fit_heating_coefficient
+from ._heating import heating_map as heating_map
+from ._heating import heating_rate_from_density as heating_rate_from_density
+from ._heating import paper_heating_rate as paper_heating_rate
+from ._heating import sutton_graves_coefficient as sutton_graves_coefficient
+from ._heating import sutton_graves_heating_rate as sutton_graves_heating_rate
+from ._models import aero_model_by_name as aero_model_by_name
+from ._models import fitted_panel_model as fitted_panel_model
 
 # --- dynamics, trim, linearisation, stability --------------------------------------------
 from ._dynamics import Vehicle as Vehicle

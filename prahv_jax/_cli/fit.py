@@ -1,0 +1,40 @@
+"""``prahv fit``: least-squares fit of the Eq. 8 forms (or a CV-selected basis) to a database."""
+
+from __future__ import annotations
+
+from ._common import add_force_flag, add_json_flag
+
+
+def register(subparsers) -> None:
+    """Add the ``fit`` subcommand."""
+    p = subparsers.add_parser(
+        "fit",
+        help="fit the paper's Eq. 8 forms (or a cross-validated basis) to an aero database",
+        description="Least-squares fit of CL, CD, Cm with MATLAB-regress statistics (Table 2: R^2, F, p, error variance).",
+    )
+    p.add_argument("--database", required=True, help="NetCDF database written by `prahv sweep`")
+    p.add_argument("--basis", choices=("paper", "auto"), default="paper", help="paper (Eq. 8, default) or auto (k-fold CV)")
+    p.add_argument("--folds", type=int, default=5, help="cross-validation folds for --basis auto (2..20)")
+    p.add_argument("--plot", help="folder for the figures (coefficient curves, fitted surfaces at Mach 10)")
+    add_force_flag(p)
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> dict:
+    """Fit; returns per coefficient: terms, coefficients, r2, f_statistic, p_value, error_variance, rms."""
+    from .._database import load_database
+    from .._fit._least_squares import fit_database
+    from .._validation import check_range
+
+    check_range("--folds", args.folds, 2, 20)
+    ds = load_database(args.database)
+    fitted = fit_database(ds, basis=args.basis, folds=int(args.folds))
+    out: dict = {"database": str(args.database), "basis": args.basis, "S_ref_m2": fitted.model.s_ref, "L_ref_m": fitted.model.l_ref}
+    out.update(fitted.as_dict())
+    out["rms_residual"] = {k: f.rms_residual for k, f in fitted.fits.items()}
+    if args.plot is not None:
+        from ..plotting._database import plot_database_figures
+
+        out["plots"] = [str(p) for p in plot_database_figures(ds, fitted.model, args.plot, force=args.force)]
+    return out
