@@ -1,0 +1,425 @@
+"""Direct multiple shooting of the glide problem through diffrax.
+
+Time is normalised, t = t_f tau with tau in [0, 1], and t_f is a decision variable. The interval is
+split into ``n_segments`` equal shooting segments; each is integrated by `diffrax.diffeqsolve`
+with fixed-step Tsit5 (``steps_per_interval`` steps per control interval) and the segments are
+vmapped. The control alpha(tau) is a natural cubic spline through ``n_segments *
+intervals_per_segment + 1`` equally spaced nodes (its second derivatives are a fixed linear map of
+the node values, so the control is linear in the decision variables and C2 in time).
+
+Decision vector (all scaled to order one)::
+
+    z = [x_0 .. x_N  (N+1 nodes x [h / 10 km, v / (1 km/s), gamma [rad]]),
+         alpha nodes / (10 deg),
+         t_f / (100 s)]
+
+Constraints: ``c(z) = 0`` (continuity defects x_{k+1} - Phi_k(x_k), fixed h and v at both ends)
+and ``g(z) <= 0`` (path constraints at every integration step point inside each segment -- a
+dense grid, not only the nodes -- plus node bounds on gamma and bounds on t_f). The objective is
+``-integral v dt / 1000 km`` (``path``) or ``-integral v cos(gamma) dt / 1000 km`` (``range``);
+both integrals are extra quadrature states of the ODE.
+
+Every nonlinear quantity comes out of one per-segment function of a few local inputs
+``w_k = A_k z`` (node state, t_f, the segment's control nodes and spline moments), so the
+Jacobian and the exact Lagrangian Hessian are assembled from small per-segment blocks:
+``H = sum_k A_k^T (d^2 (y_k . o_k) / d w_k^2) A_k`` -- the block structure of multiple shooting.
+Gradients through diffrax use `diffrax.DirectAdjoint`, which supports the forward-over-reverse
+differentiation that exact Hessians need (`RecursiveCheckpointAdjoint` is reverse-only).
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import units
+from .._custom_types import Array, Float
+from .._dynamics import aero_forces
+from .._trim import trim_elevator
+from ._problem import GlideProblem
+
+H_SCALE: float = 10.0 * units.KM
+"""Altitude scale [m]."""
+V_SCALE: float = 1000.0
+"""Speed scale [m/s]."""
+T_SCALE: float = 100.0
+"""Final-time scale [s]."""
+DIST_SCALE: float = 1000.0 * units.KM
+"""Path-length / range scale [m]."""
+ALPHA_SCALE: float = 10.0 * units.DEG
+"""Angle-of-attack and elevator scale [rad]."""
+Q_SCALE: float = 1.0e6
+"""Heating-rate scale [W/m^2]."""
+
+T_F_BOUNDS: tuple[float, float] = (10.0, 5000.0)
+"""Bounds on the final time [s]."""
+
+
+def natural_spline_matrix(n_nodes: int) -> np.ndarray:
+    """Matrix mapping node values to natural-cubic-spline second derivatives (unit knot spacing).
+
+    Args:
+        n_nodes: number of equally spaced nodes (>= 2).
+
+    Returns:
+        ``(n_nodes, n_nodes)`` array ``S`` with ``M = S @ y`` (``M_0 = M_{n-1} = 0``).
+
+    Example:
+        >>> S = natural_spline_matrix(5)
+        >>> bool(abs(S @ np.arange(5.0)).max() < 1e-12)  # a line has no curvature
+        True
+    """
+    n = n_nodes
+    s = np.zeros((n, n))
+    if n <= 2:
+        return s
+    a = np.zeros((n - 2, n - 2))
+    d = np.zeros((n - 2, n))
+    for i in range(n - 2):
+        a[i, i] = 4.0
+        if i > 0:
+            a[i, i - 1] = 1.0
+        if i < n - 3:
+            a[i, i + 1] = 1.0
+        d[i, i : i + 3] = 6.0 * np.array([1.0, -2.0, 1.0])
+    s[1:-1] = np.linalg.solve(a, d)
+    return s
+
+
+def spline_eval(values: Float[Array, " m"], moments: Float[Array, " m"], u: Float[Array, "*b"]):
+    """Cubic spline on unit-spaced knots 0..m-1 at u in [0, m-1] from node values and second derivatives."""
+    m = values.shape[0]
+    i = jnp.clip(jnp.floor(u), 0, m - 2).astype(jnp.int32)
+    s = u - i
+    y0, y1, m0, m1 = values[i], values[i + 1], moments[i], moments[i + 1]
+    r = 1.0 - s
+    return r * y0 + s * y1 + ((r**3 - r) * m0 + (s**3 - s) * m1) / 6.0
+
+
+class Transcription(eqx.Module):
+    """Multiple-shooting transcription of a `GlideProblem` (sizes static).
+
+    Attributes:
+        problem: the glide problem.
+        n_segments: shooting segments N.
+        intervals_per_segment: control intervals per segment C (alpha nodes = N C + 1).
+        steps_per_interval: Tsit5 steps per control interval (dense constraint points per segment
+            = C x steps_per_interval).
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> from prahv_jax._trajectory._problem import glide_problem
+        >>> tr = Transcription(glide_problem(paper_model(), "B(30,10-5,5)"))
+        >>> tr.n_variables
+        75
+    """
+
+    problem: GlideProblem
+    n_segments: int = eqx.field(static=True, default=10)
+    intervals_per_segment: int = eqx.field(static=True, default=4)
+    steps_per_interval: int = eqx.field(static=True, default=4)
+
+    # ---- sizes and layout ------------------------------------------------------------------
+    @property
+    def n_nodes(self) -> int:
+        """Alpha nodes."""
+        return self.n_segments * self.intervals_per_segment + 1
+
+    @property
+    def n_steps(self) -> int:
+        """Integration steps per segment."""
+        return self.intervals_per_segment * self.steps_per_interval
+
+    @property
+    def n_variables(self) -> int:
+        """Length of the decision vector."""
+        return 3 * (self.n_segments + 1) + self.n_nodes + 1
+
+    @property
+    def n_path(self) -> int:
+        """Path constraints per dense point."""
+        n = 8
+        if self.problem.q_max is not None:
+            n += 1
+        if self.problem.elevator_limit is not None:
+            n += 2
+        return n
+
+    @property
+    def n_local(self) -> int:
+        """Per-segment local inputs: node state (3), t_f (1), control values and moments."""
+        return 4 + 2 * (self.intervals_per_segment + 1)
+
+    def split(self, z: Float[Array, " n"]):
+        """Unpack z into (nodes (N+1, 3) scaled, alpha nodes scaled, t_f scaled)."""
+        n_x = 3 * (self.n_segments + 1)
+        return z[:n_x].reshape(self.n_segments + 1, 3), z[n_x : n_x + self.n_nodes], z[-1]
+
+    def pack(self, nodes, alpha, tf) -> Float[Array, " n"]:
+        """Inverse of `split`."""
+        return jnp.concatenate([jnp.ravel(nodes), jnp.ravel(alpha), jnp.reshape(tf, (1,))])
+
+    def local_maps(self) -> np.ndarray:
+        """Fixed linear maps ``A_k`` (N, n_local, n) with ``w_k = A_k z``."""
+        n, nl, c_ = self.n_variables, self.n_local, self.intervals_per_segment
+        spl = natural_spline_matrix(self.n_nodes)
+        a = np.zeros((self.n_segments, nl, n))
+        off_a = 3 * (self.n_segments + 1)
+        for k in range(self.n_segments):
+            for j in range(3):
+                a[k, j, 3 * k + j] = 1.0
+            a[k, 3, n - 1] = 1.0
+            for j in range(c_ + 1):
+                a[k, 4 + j, off_a + k * c_ + j] = 1.0
+                a[k, 5 + c_ + j, off_a : off_a + self.n_nodes] = spl[k * c_ + j]
+        return a
+
+    # ---- physics ---------------------------------------------------------------------------
+    def elevator(self, h, v, alpha):
+        """Trim elevator [rad] at altitude [m], speed [m/s], alpha [rad]."""
+        veh = self.problem.vehicle
+        mach = v / veh.atmosphere(h).speed_of_sound
+        return trim_elevator(veh.aero, mach, alpha, h, iterations=self.problem.trim_iterations)
+
+    def rates(self, y, alpha):
+        """Time derivative of [h, v, gamma, path, range] (SI) at alpha [rad] with trimmed elevator."""
+        veh = self.problem.vehicle
+        h, v, gamma = y[0], y[1], y[2]
+        f = aero_forces(veh, h, v, alpha, self.elevator(h, v, alpha))
+        m = veh.mass
+        v_safe = jnp.where(jnp.abs(v) > 1.0, v, 1.0)
+        return jnp.stack(
+            [
+                v * jnp.sin(gamma),
+                (-f.drag - m * f.g * jnp.sin(gamma)) / m,
+                (f.lift - m * f.g * jnp.cos(gamma)) / (m * v_safe),
+                v,
+                v * jnp.cos(gamma),
+            ]
+        )
+
+    def heating(self, h, v):
+        """Eq. 10 nose heating [W/m^2] at altitude [m] and speed [m/s]."""
+        rho = self.problem.vehicle.atmosphere(h).density
+        ok = rho > 1e-30
+        return self.problem.heating_coefficient * jnp.where(ok, jnp.sqrt(jnp.where(ok, rho, 1.0)), 0.0) * v**3
+
+    def path_values(self, h, v, gamma, alpha):
+        """Scaled path-constraint values (<= 0 feasible), stacked on the last axis."""
+        p = self.problem
+        b = p.boundary
+        a = p.vehicle.atmosphere(h).speed_of_sound
+        cols = [
+            (h - p.ceiling) / H_SCALE,
+            -h / H_SCALE,
+            (b.vf - v) / V_SCALE,
+            (v - p.mach_max * a) / V_SCALE,
+            gamma - 0.5 * jnp.pi,
+            -0.5 * jnp.pi - gamma,
+            (alpha - p.alpha_limit) / ALPHA_SCALE,
+            (-p.alpha_limit - alpha) / ALPHA_SCALE,
+        ]
+        if p.q_max is not None:
+            cols.append((self.heating(h, v) - p.q_max) / Q_SCALE)
+        if p.elevator_limit is not None:
+            d = self.elevator(h, v, alpha)
+            cols += [(d - p.elevator_limit) / ALPHA_SCALE, (-p.elevator_limit - d) / ALPHA_SCALE]
+        return jnp.stack(cols, axis=-1)
+
+    def _solve_segment(self, w, *, ts, adjoint):
+        c_ = self.intervals_per_segment
+        x0 = w[:3] * jnp.array([H_SCALE, V_SCALE, 1.0])
+        tf = w[3] * T_SCALE
+        vals, moms = w[4 : 5 + c_], w[5 + c_ :]
+        scale = tf / self.n_segments
+
+        def field(tau, y, args):
+            alpha = spline_eval(vals, moms, tau * c_) * ALPHA_SCALE
+            return scale * self.rates(y, alpha)
+
+        y0 = jnp.concatenate([x0, jnp.zeros(2, x0.dtype)])
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(field),
+            diffrax.Tsit5(),
+            t0=0.0,
+            t1=1.0,
+            dt0=1.0 / self.n_steps,
+            y0=y0,
+            stepsize_controller=diffrax.ConstantStepSize(),
+            saveat=diffrax.SaveAt(ts=ts),
+            max_steps=self.n_steps + 1,
+            adjoint=adjoint,
+            throw=False,
+        )
+        return sol.ys
+
+    def segment(self, w: Float[Array, " n_local"]) -> Float[Array, " n_out"]:
+        """Outputs of one segment: scaled end state (5) then dense path constraints, flattened."""
+        c_ = self.intervals_per_segment
+        ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
+        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.DirectAdjoint())
+        alpha = spline_eval(w[4 : 5 + c_], w[5 + c_ :], ts * c_) * ALPHA_SCALE
+        g = self.path_values(ys[:, 0], ys[:, 1], ys[:, 2], alpha)
+        end = ys[-1] / jnp.array([H_SCALE, V_SCALE, 1.0, DIST_SCALE, DIST_SCALE])
+        return jnp.concatenate([end, jnp.ravel(g)])
+
+    @property
+    def _obj_index(self) -> int:
+        return 3 if self.problem.objective == "path" else 4
+
+    # ---- NLP pieces ------------------------------------------------------------------------
+    def _mask(self) -> np.ndarray:
+        """(N, n_steps * n_path) 1 where a dense constraint applies; the final point is fixed."""
+        m = np.ones((self.n_segments, self.n_steps, self.n_path))
+        m[-1, -1, :] = 0.0
+        return m.reshape(self.n_segments, -1)
+
+    def _linear_parts(self):
+        """Linear equality rows (E z - e) and inequality rows (G z - g) as NumPy arrays."""
+        n = self.n_variables
+        b = self.problem.boundary
+        e_rows, e_rhs = [], []
+        for idx, val in ((0, b.h0 / H_SCALE), (1, b.v0 / V_SCALE), (3 * self.n_segments, b.hf / H_SCALE), (3 * self.n_segments + 1, b.vf / V_SCALE)):
+            r = np.zeros(n)
+            r[idx] = 1.0
+            e_rows.append(r)
+            e_rhs.append(val)
+        g_rows, g_rhs = [], []
+        for k in range(self.n_segments + 1):
+            for sgn in (1.0, -1.0):
+                r = np.zeros(n)
+                r[3 * k + 2] = sgn
+                g_rows.append(r)
+                g_rhs.append(0.5 * np.pi)
+        for sgn, val in ((-1.0, -T_F_BOUNDS[0] / T_SCALE), (1.0, T_F_BOUNDS[1] / T_SCALE)):
+            r = np.zeros(n)
+            r[-1] = sgn
+            g_rows.append(r)
+            g_rhs.append(val)
+        return np.array(e_rows), np.array(e_rhs), np.array(g_rows), np.array(g_rhs)
+
+    @property
+    def n_eq(self) -> int:
+        """Equality constraints: 3 N continuity + 4 boundary values."""
+        return 3 * self.n_segments + 4
+
+    @property
+    def n_ineq(self) -> int:
+        """Inequality constraints: dense path constraints + node gamma bounds + t_f bounds."""
+        return self.n_segments * self.n_steps * self.n_path + 2 * (self.n_segments + 1) + 2
+
+    def _assemble(self, z, outs):
+        nodes, _, _ = self.split(z)
+        e_m, e_v, g_m, g_v = (jnp.asarray(x) for x in self._linear_parts())
+        ends = outs[:, :5]
+        f = -jnp.sum(ends[:, self._obj_index])
+        cont = (nodes[1:] - ends[:, :3]).ravel()
+        c = jnp.concatenate([cont, e_m @ z - e_v])
+        mask = jnp.asarray(self._mask())
+        dense = jnp.where(mask > 0, outs[:, 5:], -1.0).ravel()
+        g = jnp.concatenate([dense, g_m @ z - g_v])
+        return f, c, g
+
+    def evaluate(self, z: Float[Array, " n"]):
+        """Objective, equality and inequality values ``(f, c, g)`` at z (scaled)."""
+        a = jnp.asarray(self.local_maps())
+        w = jnp.einsum("kln,n->kl", a, z)
+        outs = jax.vmap(self.segment)(w)
+        return self._assemble(z, outs)
+
+    def derivatives(self, z, lam, mu):
+        """Values, gradients, Jacobians and the exact Lagrangian Hessian at (z, lambda, mu).
+
+        Returns:
+            ``(f, grad_f, c, J_c, g, J_g, H)`` with ``L = f + lam.c + mu.g``.
+        """
+        a = jnp.asarray(self.local_maps())
+        n_seg, ns = self.n_segments, self.n_steps * self.n_path
+        w = jnp.einsum("kln,n->kl", a, z)
+        outs, jac_w = jax.vmap(lambda wk: (self.segment(wk), jax.jacfwd(self.segment)(wk)))(w)
+        f, c, g = self._assemble(z, outs)
+        # per-segment output weights y_k = dL/do_k
+        n_cont = 3 * n_seg
+        lam_c = lam[:n_cont].reshape(n_seg, 3)
+        mask = jnp.asarray(self._mask())
+        mu_d = mu[: n_seg * ns].reshape(n_seg, ns) * mask
+        y = jnp.zeros((n_seg, 5 + ns))
+        y = y.at[:, :3].set(-lam_c)
+        y = y.at[:, self._obj_index].set(-1.0)
+        y = y.at[:, 5:].set(mu_d)
+
+        def hess_k(wk, yk):
+            return jax.hessian(lambda ww: jnp.dot(yk, self.segment(ww)))(wk)
+
+        h_w = jax.vmap(hess_k)(w, y)
+        hess = jnp.einsum("kln,klm,kmp->np", a, h_w, a)
+        jz = jnp.einsum("kol,kln->kon", jac_w, a)  # (N, n_out, n)
+        grad_f = -jnp.sum(jz[:, self._obj_index, :], axis=0)
+        e_m, _, g_m, _ = self._linear_parts()
+        n = self.n_variables
+        sel = np.zeros((n_seg, 3, n))
+        for k in range(n_seg):
+            for j in range(3):
+                sel[k, j, 3 * (k + 1) + j] = 1.0
+        jc_cont = (jnp.asarray(sel) - jz[:, :3, :]).reshape(n_cont, n)
+        jc = jnp.concatenate([jc_cont, jnp.asarray(e_m)])
+        jg_d = (jz[:, 5:, :] * mask[:, :, None]).reshape(n_seg * ns, n)
+        jg = jnp.concatenate([jg_d, jnp.asarray(g_m)])
+        return f, grad_f, c, jc, g, jg, hess
+
+    # ---- initial guess and trajectories -----------------------------------------------------
+    def initial_guess(self, *, tf: float | None = None, alpha_deg: float = 2.0) -> Float[Array, " n"]:
+        """Crude start: straight lines in h and v between the boundary values, gamma = 0, constant alpha.
+
+        Args:
+            tf: final-time guess [s]; default the time to cover the altitude drop at a 3 deg slope
+                at the mean speed, at least 100 s.
+            alpha_deg: constant alpha [deg].
+        """
+        b = self.problem.boundary
+        if tf is None:
+            vm = 0.5 * (b.v0 + b.vf)
+            tf = max(100.0, 2.0 * abs(b.h0 - b.hf) / (vm * np.sin(3.0 * units.DEG)) / 4.0)
+        s = np.linspace(0.0, 1.0, self.n_segments + 1)
+        nodes = np.stack([(b.h0 + s * (b.hf - b.h0)) / H_SCALE, (b.v0 + s * (b.vf - b.v0)) / V_SCALE, 0.0 * s], -1)
+        alpha = np.full(self.n_nodes, alpha_deg * units.DEG / ALPHA_SCALE)
+        return self.pack(jnp.asarray(nodes), jnp.asarray(alpha), jnp.asarray(tf / T_SCALE))
+
+    def trajectory(self, z: Float[Array, " n"]) -> dict:
+        """Dense trajectory of z: time [s], h [m], v [m/s], gamma [rad], alpha [rad], elevator [rad],
+        heating [W/m^2], path [m], range [m] at every step point, plus node values."""
+        c_ = self.intervals_per_segment
+        nodes, alpha_nodes, tf_s = self.split(z)
+        tf = tf_s * T_SCALE
+        a = jnp.asarray(self.local_maps())
+        w = jnp.einsum("kln,n->kl", a, z)
+        ts = jnp.arange(0, self.n_steps + 1) / self.n_steps
+        ys = jax.vmap(lambda wk: self._solve_segment(wk, ts=ts, adjoint=diffrax.RecursiveCheckpointAdjoint()))(w)
+        alpha = jax.vmap(lambda wk: spline_eval(wk[4 : 5 + c_], wk[5 + c_ :], ts * c_))(w) * ALPHA_SCALE
+        seg_t = (jnp.arange(self.n_segments)[:, None] + ts[None, :]) * tf / self.n_segments
+        # accumulate the quadratures across segments
+        offs = jnp.concatenate([jnp.zeros((1, 2)), jnp.cumsum(ys[:, -1, 3:], axis=0)[:-1]])
+        quad = ys[:, :, 3:] + offs[:, None, :]
+        h, v, gam = ys[..., 0], ys[..., 1], ys[..., 2]
+        out = {
+            "time": seg_t,
+            "altitude": h,
+            "speed": v,
+            "flight_path_angle": gam,
+            "alpha": alpha,
+            "elevator": self.elevator(h, v, alpha),
+            "heating": self.heating(h, v),
+            "path": quad[..., 0],
+            "range": quad[..., 1],
+            "node_time": jnp.arange(self.n_segments + 1) * tf / self.n_segments,
+            "node_altitude": nodes[:, 0] * H_SCALE,
+            "node_speed": nodes[:, 1] * V_SCALE,
+            "node_flight_path_angle": nodes[:, 2],
+            "alpha_node_time": jnp.linspace(0.0, 1.0, self.n_nodes) * tf,
+            "alpha_nodes": alpha_nodes * ALPHA_SCALE,
+            "final_time": tf,
+        }
+        return out
