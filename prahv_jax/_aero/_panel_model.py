@@ -296,10 +296,10 @@ def _grid(model: PanelAeroModel, mach, alpha, elevator, altitude, sums) -> Panel
     pm = model.pressure_model
     chunk = model._chunk(dtype)
     term = pm.condition_term(m)
-    t_b = jnp.repeat(term, na)
+    t_b = jax.tree_util.tree_map(lambda t: jnp.repeat(t, na), term)
     a_b = jnp.tile(a, nm)
     body = sums(model.body, pm, t_b, a_b, chunk_size=chunk).reshape(nm, na, 1, 3)
-    t_f = jnp.repeat(term, na * nd)
+    t_f = jax.tree_util.tree_map(lambda t: jnp.repeat(t, na * nd), term)
     a_f = jnp.tile((a[:, None] + d[None, :]).reshape(-1), nm)
     fin = sums(model.fin, pm, t_f, a_f, chunk_size=chunk).reshape(nm, na, nd, 3)
     fx, fz, fm = combine_fin(fin, d[None, None, :], model.hinge_minus_cg, model.l_ref)
@@ -331,11 +331,12 @@ def _sharded_sums(mesh):
     ndev = mesh.devices.size
 
     def sums(panels, model, term, alpha, *, chunk_size):
-        n = term.shape[0]
+        n = alpha.shape[0]
         pad = (-n) % ndev
         if pad:
-            term = jnp.concatenate([term, jnp.broadcast_to(term[-1:], (pad,))])
-            alpha = jnp.concatenate([alpha, jnp.broadcast_to(alpha[-1:], (pad,))])
+            extend = lambda x: jnp.concatenate([x, jnp.broadcast_to(x[-1:], (pad,))])  # noqa: E731
+            term = jax.tree_util.tree_map(extend, term)
+            alpha = extend(alpha)
         arrays, static = eqx.partition((panels, model), eqx.is_array)
 
         def local(arrays, t, a):

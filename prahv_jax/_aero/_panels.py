@@ -118,7 +118,7 @@ def _kernel(panels: PanelSet, model: AbstractPressureModel, term, cos_a, sin_a):
 def panel_sums(
     panels: PanelSet,
     model: AbstractPressureModel,
-    term: Float[Array, " cond"],
+    term,
     alpha: Float[Array, " cond"],
     *,
     chunk_size: int,
@@ -131,7 +131,8 @@ def panel_sums(
     Args:
         panels: the panel set.
         model: pressure model.
-        term: per-condition pressure-model term (`model.condition_term(mach)`) [-].
+        term: per-condition pressure-model term (`model.condition_term(mach)`, an array or a
+            tuple of arrays of leading size cond) [-].
         alpha: angle of attack seen by the panels [rad].
         chunk_size: conditions per chunk (>= 1).
 
@@ -139,10 +140,10 @@ def panel_sums(
         (C_x, C_z, C_m) [-] per condition: axial force (aft +), normal force (up +), nose-up moment
         about the set's reference point.
     """
+    n = alpha.shape[0]
     if panels.n_tri == 0:
-        return jnp.zeros(term.shape + (3,), jnp.result_type(term, alpha))
+        return jnp.zeros((n, 3), panels.weights.dtype)
     args = (term, jnp.cos(alpha), jnp.sin(alpha))
-    n = term.shape[0]
     if n <= chunk_size:
         return jax.vmap(lambda t, c_, s_: _kernel(panels, model, t, c_, s_))(*args)
     return jax.lax.map(lambda a: _kernel(panels, model, *a), args, batch_size=chunk_size)

@@ -67,8 +67,9 @@ class AbstractPressureModel(eqx.Module):
     """
 
     @abc.abstractmethod
-    def condition_term(self, mach: Float[ArrayLike, "*batch"], *, gamma: float = c.GAMMA_AIR) -> Float[Array, "*batch"]:
-        """The per-condition scalar the per-panel formula needs (e.g. K(M)) [-].
+    def condition_term(self, mach: Float[ArrayLike, "*batch"], *, gamma: float = c.GAMMA_AIR):
+        """The per-condition term the per-panel formula needs (e.g. K(M)) [-]: an array of the
+        shape of `mach`, or a tuple of such arrays.
 
         Args:
             mach: free-stream Mach number [-].
@@ -164,10 +165,15 @@ class Newtonian(AbstractPressureModel):
 class TangentCone(AbstractPressureModel):
     """Empirical tangent-cone correlation (HABP; Gentry, Smyth & Oliver 1973).
 
-    M_n = (0.87 M - 0.554) sin(delta) + 0.53,  Cp = 48 M_n^2 sin^2(delta) / (23 M_n^2 - 5).
-    Within 1.5% of exact Taylor-Maccoll cone pressures for Mach 6-20 and 5-15 deg cones
-    (tests/test_pressure.py); tends to (48/23) sin^2(delta) in the hypersonic limit.
-    Leeward panels get 0. Valid for M > 0.64, where the denominator stays >= 1.46.
+    M_n = (0.87 M - 0.554) sin(delta) + 0.53,  Cp = 48 M_n^2 sin^2(delta) / (23 M_n^2 - 5),
+    bounded above by the stagnation value K(M) (a surface pressure cannot exceed the pitot
+    pressure; the correlation overshoots it near delta = 90 deg at low supersonic Mach, where the
+    tangent-cone idea no longer applies). Within 1.5% of exact Taylor-Maccoll cone pressures for
+    Mach 6-20 and 5-15 deg cones (tests/test_pressure.py); tends to (48/23) sin^2(delta) in the
+    hypersonic limit. Leeward panels get 0. Valid for M > 0.64, where the denominator stays
+    >= 1.46.
+
+    The per-condition term is the pair (0.87 M - 0.554, K(M)).
 
     Example:
         >>> round(float(TangentCone()(0.17364817766693, 10.0)), 4)  # 10 deg cone, Mach 10
@@ -175,17 +181,19 @@ class TangentCone(AbstractPressureModel):
     """
 
     def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
-        """0.87 M - 0.554 [-] for each condition (gamma is not used by the correlation)."""
+        """(0.87 M - 0.554, K(M)) [-] for each condition."""
         a, b = c.TANGENT_CONE_COEFFS[0], c.TANGENT_CONE_COEFFS[1]
-        return a * jnp.asarray(mach, jnp.result_type(mach, float)) - b
+        m = jnp.asarray(mach, jnp.result_type(mach, float))
+        return (a * m - b, stagnation_pressure_coefficient(m, gamma=gamma))
 
     def cp_from_term(self, sin_delta, term):
-        """Cp [-] from sin(delta) [-] and the term 0.87 M - 0.554 [-]."""
+        """Cp [-] from sin(delta) [-] and the term (0.87 M - 0.554, K) [-]."""
         _, _, cc, d, e, f = c.TANGENT_CONE_COEFFS
+        slope, k = term
         s = jnp.maximum(jnp.asarray(sin_delta), 0.0)
-        mn2 = (term * s + cc) ** 2
+        mn2 = (slope * s + cc) ** 2
         s2 = s * s
-        return d * mn2 * s2 / jnp.maximum(e * mn2 - f, 1e-3)
+        return jnp.minimum(d * mn2 * s2 / jnp.maximum(e * mn2 - f, 1e-3), k)
 
 
 PRESSURE_MODELS: dict[str, type[AbstractPressureModel]] = {
