@@ -271,7 +271,10 @@ def to_control(lin: Linearization, *, c: np.ndarray | None = None, d: np.ndarray
 
 
 def _pbh_rank(a: np.ndarray, m: np.ndarray, *, rtol: float) -> int:
-    """Smallest rank of [A - lambda I, M] over the eigenvalues (PBH test) after balancing."""
+    """Dimension of the controllable subspace of (A, M) by the PBH test after balancing.
+
+    n minus, summed over the distinct eigenvalues lambda, the rank deficiency of [A - lambda I, M].
+    """
     import scipy.linalg
 
     n = a.shape[0]
@@ -280,12 +283,17 @@ def _pbh_rank(a: np.ndarray, m: np.ndarray, *, rtol: float) -> int:
     _, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
     ab = a * scale[None, :] / scale[:, None]
     mb = m / scale[:, None]
-    ranks = []
+    norm_a = max(np.linalg.norm(ab), 1e-300)
+    mb = mb / max(np.linalg.norm(mb), 1e-300) * norm_a
+    distinct: list[complex] = []
     for lam in np.linalg.eigvals(ab):
-        mat = np.hstack([ab - lam * np.eye(n), mb / max(np.linalg.norm(mb), 1e-300) * np.linalg.norm(ab)])
-        s = np.linalg.svd(mat, compute_uv=False)
-        ranks.append(int(np.sum(s > rtol * s[0])))
-    return min(ranks) if ranks else n
+        if all(abs(lam - mu) > 1e-9 * max(abs(lam), norm_a * 1e-6) for mu in distinct):
+            distinct.append(lam)
+    deficiency = 0
+    for lam in distinct:
+        s = np.linalg.svd(np.hstack([ab - lam * np.eye(n), mb]), compute_uv=False)
+        deficiency += n - int(np.sum(s > rtol * s[0]))
+    return max(n - deficiency, 0)
 
 
 def controllability_rank(lin: Linearization, *, rtol: float = 1e-9) -> int:
