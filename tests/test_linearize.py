@@ -134,4 +134,5 @@ def test_eq12_reproduction_rows():
     assert all(r["reading_agrees"] for r in rows)
     assert abs(by["trim_elevator_deg"]["paper_reading"] - 7.5972) < 0.5e-4
     assert by["B[1]"]["project"] < 0 < by["B[1]"]["paper"]
-    assert_allclose(by["B[2]"]["paper_reading"] / by["B[2]"]["project"], float(X0[1]), rtol=1e-12)
+    # The missing 1/v: ratio v, up to the small change of dCL/d delta with the H-in-metres trim.
+    assert_allclose(by["B[2]"]["paper_reading"] / by["B[2]"]["project"], float(X0[1]), rtol=2e-3)
