@@ -146,6 +146,12 @@ def sutton_graves_coefficient(nose_radius: float = c.PAPER_RN_M) -> float:
     return float(c.SUTTON_GRAVES_K / np.sqrt(nose_radius))
 
 
+@eqx.filter_jit
+def _state(atm: AbstractAtmosphere, h):
+    st = atm(h)
+    return st.density, st.speed_of_sound, st.temperature
+
+
 class FlightCorridor(eqx.Module):
     """Box of (altitude, Mach) cut by a dynamic-pressure band: where Eq. 10's constant is fitted.
 
@@ -176,9 +182,7 @@ class FlightCorridor(eqx.Module):
         """
         atm = US1976() if atmosphere is None else atmosphere
         mach, h = np.meshgrid(np.linspace(*self.mach, n_mach), np.linspace(*self.altitude, n_altitude))
-        state = atm(jnp.asarray(h.ravel()))
-        a = np.asarray(state.speed_of_sound)
-        rho = np.asarray(state.density)
+        rho, a, _ = (np.asarray(x) for x in _state(atm, jnp.asarray(h.ravel())))
         v = mach.ravel() * a
         qdyn = 0.5 * rho * v**2
         keep = (qdyn >= self.dynamic_pressure[0]) & (qdyn <= self.dynamic_pressure[1])
@@ -241,13 +245,12 @@ def fit_heating_coefficient(
     atm = US1976() if atmosphere is None else atmosphere
     corridor = FlightCorridor() if corridor is None else corridor
     h, v, _ = corridor.sample(atmosphere=atm)
-    rho = np.asarray(atm(jnp.asarray(h)).density)
+    rho, _, temp = (np.asarray(x) for x in _state(atm, jnp.asarray(h)))
     g = np.sqrt(rho) * v**3
-    q = np.asarray(
-        sutton_graves_heating_rate(
-            jnp.asarray(h), jnp.asarray(v), nose_radius=nose_radius, atmosphere=atm, wall_temperature=wall_temperature
-        )
-    )
+    q = c.SUTTON_GRAVES_K * np.sqrt(rho / nose_radius) * v**3
+    if wall_temperature is not None:
+        cp = c.GAMMA_AIR * c.R_AIR / (c.GAMMA_AIR - 1.0)
+        q = q * (1.0 - cp * wall_temperature / (cp * temp + 0.5 * v**2))
     q_cold = c.SUTTON_GRAVES_K * np.sqrt(rho / nose_radius) * v**3
     w = 1.0 / q_cold**2
     coef = float(np.sum(w * g * q) / np.sum(w * g**2))

@@ -34,6 +34,7 @@ def plot_heating_map(
     Example:
         >>> plot_heating_map("heating.png")   # doctest: +SKIP
     """
+    import jax
     import jax.numpy as jnp
     import matplotlib
 
@@ -47,7 +48,7 @@ def plot_heating_map(
     p = check_overwrite(path, force=force)
     mach = np.linspace(*mach_range, 181)
     h_km = np.linspace(*altitude_range_km, 161)
-    q = np.asarray(heating_map(jnp.asarray(h_km * units.KM), jnp.asarray(mach)))
+    q = np.asarray(jax.jit(heating_map)(jnp.asarray(h_km * units.KM), jnp.asarray(mach)))
     lq = np.log10(q)
     fig, ax = plt.subplots(figsize=(7.0, 5.0), dpi=120)
     levels = np.arange(np.floor(lq.min() * 2) / 2, np.ceil(lq.max() * 2) / 2 + 0.01, 0.5)
