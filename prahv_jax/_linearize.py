@@ -73,6 +73,9 @@ def _jacobians_si(vehicle: Vehicle, x0, u0):
     return a, b[:, None], f(x0, u0)
 
 
+_jacobians_si_jit = eqx.filter_jit(_jacobians_si)
+
+
 def convert_units(lin: Linearization, units: Units) -> Linearization:
     """Express an SI `Linearization` in another convention (see the module docstring).
 
@@ -145,7 +148,8 @@ def linearize(
         check_state(x0, name="x0")
     x0 = jnp.asarray(x0, dtype=float)
     u0 = jnp.asarray(u0, dtype=x0.dtype).reshape(())
-    a, b, f0 = _jacobians_si(vehicle, x0, u0)
+    traced = isinstance(x0, jax.core.Tracer) or isinstance(u0, jax.core.Tracer)
+    a, b, f0 = (_jacobians_si if traced else _jacobians_si_jit)(vehicle, x0, u0)
     lin = Linearization(a=a, b=b, x0=x0, u0=u0[None], f0=f0, units="si")
     return convert_units(lin, units)
 
@@ -220,9 +224,14 @@ def operating_point(
     Example:
         >>> # x0, u0 = operating_point(veh, 30e3, 10.0, 1.0 * units.DEG)  # u0 = 7.583 deg
     """
+    h, m, a, g, qq = jnp.broadcast_arrays(*(jnp.asarray(x, dtype=float) for x in (altitude, mach, alpha, gamma, q)))
+    return _operating_point_jit(vehicle, h, m, a, g, qq)
+
+
+@eqx.filter_jit
+def _operating_point_jit(vehicle, h, m, a, g, qq):
     from ._trim import trim_elevator
 
-    h, m, a, g, qq = jnp.broadcast_arrays(*(jnp.asarray(x, dtype=float) for x in (altitude, mach, alpha, gamma, q)))
     v = m * vehicle.atmosphere(h).speed_of_sound
     u0 = trim_elevator(vehicle.aero, m, a, h)
     return jnp.stack([h, v, g, a, qq], axis=-1), u0
