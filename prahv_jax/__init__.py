@@ -116,6 +116,29 @@ from ._dynamics import PointMassArgs as PointMassArgs
 from ._trim import trim_elevator as trim_elevator
 from ._trim import check_trim as check_trim
 # (dynamics section: linearisation, stability)
+from ._dynamics import check_state as check_state
+from ._trim import pitch_trim as pitch_trim
+from ._trim import equilibrium_trim as equilibrium_trim
+from ._trim import EquilibriumTrim as EquilibriumTrim
+from ._linearize import Linearization as Linearization
+from ._linearize import linearize as linearize
+from ._linearize import linearize_batch as linearize_batch
+from ._linearize import convert_units as convert_units
+from ._linearize import operating_point as operating_point
+from ._linearize import poles as poles
+from ._linearize import to_control as to_control
+from ._linearize import controllability_rank as controllability_rank
+from ._linearize import observability_rank as observability_rank
+from ._stability import static_stability as static_stability
+from ._stability import identify_modes as identify_modes
+from ._stability import participation_factors as participation_factors
+from ._stability import Mode as Mode
+from ._paper_eq12 import eq12_rows as eq12_rows
+from ._paper_eq12 import eq12_summary as eq12_summary
+from ._paper_eq12 import eq12_linearization as eq12_linearization
+from ._paper_eq12 import paper_reading_linearization as paper_reading_linearization
+from ._paper_eq12 import altitude_in_metres as altitude_in_metres
+from ._paper_eq12 import FrozenAtmosphere as FrozenAtmosphere
 
 # --- trajectory ---------------------------------------------------------------------------
 # (trajectory section)
