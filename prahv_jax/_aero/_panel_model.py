@@ -140,39 +140,12 @@ class PanelAeroModel(AbstractAeroModel):
         max_memory_bytes: int = c.AERO_DEFAULT_MEMORY_BYTES,
     ):
         mesh = _as_mesh(mesh_or_params, resolution)
-        tags = np.asarray(mesh.tags)
-        tris = jnp.asarray(mesh.vertices)[mesh.faces]
-        hinge = jnp.asarray(mesh.hinge_point, tris.dtype)
-        i_body = numpy_tags_mask(tags, (BODY, FIN_FIXED))
-        i_fin = numpy_tags_mask(tags, (FIN_MOVING,))
-        i_base = numpy_tags_mask(tags, (BASE,))
-        i_wet = numpy_tags_mask(tags, (BODY, FIN_FIXED, FIN_MOVING))
-        i_hull = numpy_tags_mask(tags, (BODY,))
-        i_len = numpy_tags_mask(tags, (BODY, BASE))
-        if len(i_hull) == 0:
-            i_hull = np.arange(len(tags))
-        if len(i_len) == 0:
-            i_len = np.arange(len(tags))
-        fin_tris = tris[i_fin]
-        if len(i_fin):  # back to elevator 0: v0 = h + R(-e) (v - h)
-            rot = elevator_rotation(-jnp.asarray(mesh.elevator, tris.dtype))
-            fin_tris = hinge + jnp.einsum("ij,tvj->tvi", rot, fin_tris - hinge)
-        hull = tris[i_hull].reshape(-1, 3)
-        along = tris[i_len].reshape(-1, 3)[:, 0]
-        x_min = jnp.min(along)
-        length = jnp.max(along) - x_min
-        s_ref_v = math.pi * jnp.max(hull[:, 1] ** 2 + hull[:, 2] ** 2) if s_ref is None else s_ref
-        l_ref_v = length if l_ref is None else l_ref
-        cg = jnp.stack([x_min + x_cg * length, jnp.zeros_like(length), jnp.asarray(z_cg, tris.dtype)])
-        self.body = make_panel_set(tris[i_body], cg, s_ref=s_ref_v, l_ref=l_ref_v)
-        self.fin = make_panel_set(fin_tris, hinge, s_ref=s_ref_v, l_ref=l_ref_v)
-        self.hinge_minus_cg = hinge - cg
-        self.z_cg = cg[2]
-        self.s_ref = s_ref_v
-        self.l_ref = l_ref_v
-        self.s_wet = jnp.sum(safe_norm(triangle_vectors(tris[i_wet])[0]))
-        self.s_base = jnp.sum(safe_norm(triangle_vectors(tris[i_base])[0])) if len(i_base) else jnp.zeros((), tris.dtype)
-        self.body_length = length
+        arrays = _panel_arrays(
+            jnp.asarray(mesh.vertices), jnp.asarray(mesh.hinge_point), jnp.asarray(mesh.elevator),
+            mesh.topology, x_cg, z_cg, s_ref, l_ref,
+        )
+        (self.body, self.fin, self.hinge_minus_cg, self.z_cg, self.s_ref, self.l_ref, self.s_wet,
+         self.s_base, self.body_length) = arrays
         self.pressure_model = pressure_model
         self.atmosphere = atmosphere
         self.base_drag = bool(base_drag)
@@ -248,7 +221,7 @@ class PanelAeroModel(AbstractAeroModel):
         dtype = self.body.weights.dtype
         arrs = jnp.broadcast_arrays(*(jnp.asarray(x, dtype) for x in (mach, alpha, elevator, altitude)))
         shape = arrs[0].shape
-        out = self._flat(*(a.reshape(-1) for a in arrs))
+        out = _jit_local(self, *(a.reshape(-1) for a in arrs))
         return _pack(out, shape, self)
 
     def coefficients(
@@ -280,7 +253,41 @@ class PanelAeroModel(AbstractAeroModel):
         Returns:
             `PanelCoefficients` of shape (nM, na, nd, nh).
         """
-        return _grid(self, mach, alpha, elevator, altitude, panel_sums)
+        return _jit_grid(self, mach, alpha, elevator, altitude, None)
+
+
+@eqx.filter_jit
+def _panel_arrays(vertices, hinge, elevator, topology, x_cg, z_cg, s_ref, l_ref):
+    """Panel sets and reference quantities of a mesh (jitted: one compile per topology)."""
+    tags = np.asarray(topology.tags)
+    tris = vertices[topology.faces]
+    hinge = jnp.asarray(hinge, tris.dtype)
+    i_body = numpy_tags_mask(tags, (BODY, FIN_FIXED))
+    i_fin = numpy_tags_mask(tags, (FIN_MOVING,))
+    i_base = numpy_tags_mask(tags, (BASE,))
+    i_wet = numpy_tags_mask(tags, (BODY, FIN_FIXED, FIN_MOVING))
+    i_hull = numpy_tags_mask(tags, (BODY,))
+    i_len = numpy_tags_mask(tags, (BODY, BASE))
+    if len(i_hull) == 0:
+        i_hull = np.arange(len(tags))
+    if len(i_len) == 0:
+        i_len = np.arange(len(tags))
+    fin_tris = tris[i_fin]
+    if len(i_fin):  # back to elevator 0: v0 = h + R(-e) (v - h)
+        rot = elevator_rotation(-jnp.asarray(elevator, tris.dtype))
+        fin_tris = hinge + jnp.einsum("ij,tvj->tvi", rot, fin_tris - hinge)
+    hull = tris[i_hull].reshape(-1, 3)
+    along = tris[i_len].reshape(-1, 3)[:, 0]
+    x_min = jnp.min(along)
+    length = jnp.max(along) - x_min
+    s_ref_v = math.pi * jnp.max(hull[:, 1] ** 2 + hull[:, 2] ** 2) if s_ref is None else jnp.asarray(s_ref, tris.dtype)
+    l_ref_v = length if l_ref is None else jnp.asarray(l_ref, tris.dtype)
+    cg = jnp.stack([x_min + x_cg * length, jnp.zeros_like(length), jnp.asarray(z_cg, tris.dtype)])
+    body = make_panel_set(tris[i_body], cg, s_ref=s_ref_v, l_ref=l_ref_v)
+    fin = make_panel_set(fin_tris, hinge, s_ref=s_ref_v, l_ref=l_ref_v)
+    s_wet = jnp.sum(safe_norm(triangle_vectors(tris[i_wet])[0]))
+    s_base = jnp.sum(safe_norm(triangle_vectors(tris[i_base])[0])) if len(i_base) else jnp.zeros((), tris.dtype)
+    return body, fin, hinge - cg, cg[2], s_ref_v, l_ref_v, s_wet, s_base, length
 
 
 def _pack(out, shape, model) -> PanelCoefficients:
@@ -347,6 +354,11 @@ def _sharded_sums(mesh):
         return f(arrays, term, alpha)[:n]
 
     return sums
+
+
+@eqx.filter_jit
+def _jit_local(model, mach, alpha, elevator, altitude):
+    return model._flat(mach, alpha, elevator, altitude)
 
 
 @eqx.filter_jit

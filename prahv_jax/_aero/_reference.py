@@ -79,7 +79,7 @@ def reference_coefficients(
         mom = jnp.sum(jnp.cross(r, force), axis=0)
         return f[0] / s_ref, f[2] / s_ref, mom[1] / (s_ref * l_ref)
 
-    ca_w, cn, cm = jax.vmap(one)(*(jnp.asarray(x) for x in (mach, alpha, elevator, altitude)))
+    ca_w, cn, cm = jax.jit(jax.vmap(one))(*(jnp.asarray(x) for x in (mach, alpha, elevator, altitude)))
     mach = jnp.asarray(mach)
     ca_base = base_drag_coefficient(mach, s_base, s_ref) if base_drag else jnp.zeros_like(mach)
     if friction:
