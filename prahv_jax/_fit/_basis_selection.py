@@ -4,7 +4,8 @@ Candidates: every monomial Mach^i alpha^j elevator^k H^l with -2 <= i <= 3, j + 
 l <= 3 (``candidate_basis``, 240 terms; the inverse Mach powers follow base drag, Eq. 4, and are
 finite since Mach >= 1.5 in every model's envelope). Starting from the constant, each step adds the
 candidate that lowers the k-fold cross-validated RMS error most; it stops when the relative
-improvement falls below `min_improvement` or `max_terms` is reached.
+improvement falls below `min_improvement` or `max_terms` is reached. A backward pass then drops
+any term whose removal does not raise the CV error (terms made redundant by later additions).
 
 Each fold's Gram matrix ``X_f^T X_f``, ``X_f^T y_f`` and ``y_f^T y_f`` is accumulated once over the
 column-scaled candidate matrix, so scoring any subset costs a few small solves, independent of
@@ -62,7 +63,8 @@ class SelectionResult(eqx.Module):
 
     Attributes:
         basis: selected monomials (constant first, then in order of selection).
-        cv_rms: cross-validated RMS error after each addition [-] (cv_rms[0]: constant only).
+        cv_rms: cross-validated RMS error after each addition, then after each backward removal
+            [-] (cv_rms[0]: constant only; cv_rms[-1]: the selected basis).
         folds: number of folds.
     """
 
@@ -141,7 +143,8 @@ def select_basis(
         seed: seed of the random fold assignment.
         max_terms: most terms in the result (constant included).
         min_improvement: stop when one more term lowers the CV RMS by less than this fraction,
-            or once the CV RMS is below 1e-9 of the data's standard deviation (exact fit).
+            or once the CV RMS is below 1e-6 of the data's RMS (an exact fit: the Gram-matrix
+            error sums are only accurate to about 1e-8 of RMS(y)).
         max_samples: select on a fixed random subset of at most this many points (the final
             `fit_basis` uses all of them).
 
@@ -161,7 +164,7 @@ def select_basis(
     if y.size > max_samples:
         pick = np.sort(np.random.default_rng(seed + 1).choice(y.size, max_samples, replace=False))
         inputs, y = inputs[pick], y[pick]
-    floor = 1e-9 * float(np.std(y))
+    floor = 1e-6 * float(np.sqrt(np.mean(y**2)))  # Gram-matrix SSE round-off is ~1e-8 of RMS(y)
     cands = tuple(candidates) if candidates is not None else candidate_basis()
     if CONSTANT not in cands:
         cands = (CONSTANT,) + cands
@@ -184,6 +187,14 @@ def select_basis(
         if not np.isfinite(best) or best > history[-1] * (1.0 - min_improvement):
             break
         chosen.append(i_best)
+        history.append(best)
+    # Backward pass: drop terms a later addition made redundant (no worse CV error without them).
+    while len(chosen) > 1:
+        trials = [(_cv_rms([j for j in chosen if j != i], *stats), i) for i in chosen if cands[i] != CONSTANT]
+        best, i_drop = min(trials)
+        if best > max(history[-1], floor):
+            break
+        chosen.remove(i_drop)
         history.append(best)
     return SelectionResult(basis=tuple(cands[i] for i in chosen), cv_rms=tuple(history), folds=folds)
 
