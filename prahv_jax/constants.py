@@ -163,3 +163,12 @@ PAPER_EQ12_ALPHA_DEG: float = 1.0
 EQ12_AGREEMENT_RTOL: float = 0.02
 """Relative difference below which an Eq. 12 entry counts as agreeing [-] (chosen: 2%, about the
 spread the paper's 4-digit printing and 3017.8 vs US76's 3017.09 m/s allow)."""
+
+# --- Reproduction report (issue 7; prahv_jax/_reproduce/) ----------------------------------
+PAPER_TABLE1_PIXELS: dict[str, float] = {"L1": 91.4, "L2": 368.6, "L3": 743.0, "y1": 50.15, "y2": 101.2}
+"""Table 1 first row: lengths measured on the Fig. 3(a) photo [pixels] (Rn not measured there)."""
+PAPER_TABLE1_METRES: dict[str, float] = {"L1": 0.8856, "L2": 3.5712, "L3": 7.2, "Rn": 0.0136, "y1": 0.486, "y2": 0.9806}
+"""Table 1 second row as printed [m] (y1, y2 are diameters, SPEC section 1)."""
+PAPER_FIG4_CONDITIONS: dict[str, tuple[float, ...]] = {"mach": (10.0, 12.0), "elevator_deg": (0.0, 5.0, 10.0), "altitude_km": (30.0,)}
+"""Conditions of the paper's Fig. 4 CFD check: Mach 10 and 12, elevator 0/5/10 deg, 30 km,
+alpha 0..8 deg (paper text below Eq. 7)."""
