@@ -75,3 +75,15 @@ def test_paper_point_modes(units_):
     assert kinds.count("short_period") == 2 and kinds.count("phugoid") == 2
     sp = [m for m in modes if m.kind == "short_period"]
     assert sp[0].eigenvalue.real > 0 > sp[1].eigenvalue.real  # divergent: statically unstable
+
+
+def test_plots_written_and_not_overwritten(tmp_path):
+    from prahv_jax import PrahvInputError
+    from prahv_jax.plotting._stability import plot_pole_map, plot_trim_stability
+
+    p = plot_trim_stability(tmp_path / "fig10.png", conditions=((5.0, 20.0), (10.0, 30.0)), alpha_deg=np.linspace(-10, 10, 11))
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with pytest.raises(PrahvInputError, match="already exists"):
+        plot_trim_stability(p)
+    q = plot_pole_map(tmp_path / "poles.png")
+    assert q.stat().st_size > 10_000
