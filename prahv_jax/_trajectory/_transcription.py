@@ -54,6 +54,8 @@ ALPHA_SCALE: float = 10.0 * units.DEG
 Q_SCALE: float = 1.0e6
 """Heating-rate scale [W/m^2]."""
 
+_FORWARD = True
+
 T_F_BOUNDS: tuple[float, float] = (10.0, 5000.0)
 """Bounds on the final time [s]."""
 
@@ -260,7 +262,7 @@ class Transcription(eqx.Module):
         """Outputs of one segment: scaled end state (5) then dense path constraints, flattened."""
         c_ = self.intervals_per_segment
         ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
-        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.DirectAdjoint())
+        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.ForwardMode() if _FORWARD else diffrax.DirectAdjoint())
         alpha = spline_eval(w[4 : 5 + c_], w[5 + c_ :], ts * c_) * ALPHA_SCALE
         g = self.path_values(ys[:, 0], ys[:, 1], ys[:, 2], alpha)
         end = ys[-1] / jnp.array([H_SCALE, V_SCALE, 1.0, DIST_SCALE, DIST_SCALE])
@@ -352,6 +354,8 @@ class Transcription(eqx.Module):
         y = y.at[:, 5:].set(mu_d)
 
         def hess_k(wk, yk):
+            if _FORWARD:
+                return jax.jacfwd(jax.jacfwd(lambda ww: jnp.dot(yk, self.segment(ww))))(wk)
             return jax.hessian(lambda ww: jnp.dot(yk, self.segment(ww)))(wk)
 
         h_w = jax.vmap(hess_k)(w, y)

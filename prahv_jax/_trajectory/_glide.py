@@ -1,0 +1,176 @@
+"""High-level glide optimisation: transcribe, solve (one compiled interior-point loop), verify."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import units
+from .._errors import PrahvInputError
+from ._problem import GlideProblem
+from ._solver import NLPResult, SolverOptions, interior_point
+from ._transcription import DIST_SCALE, Transcription
+from ._verification import Resimulation, resimulate
+
+
+class GlideSolution(NamedTuple):
+    """Result of `solve_glide` (host values, SI).
+
+    Attributes:
+        converged: the interior-point stopping criteria hold (violation <= 1e-6 scaled, KKT).
+        message: one line describing the outcome.
+        final_time: t_f [s]. path_length: integral v dt [m]. range: integral v cos(gamma) dt [m].
+        peak_heating: largest Eq. 10 heating on the dense grid [W/m^2].
+        peak_elevator: largest |trim elevator| on the dense grid [rad].
+        max_constraint_violation: scaled max(|c|, max(g, 0)) [-].
+        iterations: interior-point iterations. compile_seconds / solve_seconds: wall times [s].
+        z, lam, mu: primal solution and multipliers (warm start). transcription: the transcription.
+        trajectory: dense trajectory dict (see `Transcription.trajectory`).
+        resim: the `Resimulation` check, or None.
+    """
+
+    converged: bool
+    message: str
+    final_time: float
+    path_length: float
+    range: float
+    peak_heating: float
+    peak_elevator: float
+    max_constraint_violation: float
+    iterations: int
+    compile_seconds: float
+    solve_seconds: float
+    z: np.ndarray
+    lam: np.ndarray
+    mu: np.ndarray
+    transcription: Transcription
+    trajectory: dict
+    resim: Resimulation | None
+
+
+def enable_compilation_cache(path: str | None = None) -> str:
+    """Turn on JAX's persistent compilation cache (default ``~/.cache/prahv_jax/jax``); returns the folder."""
+    path = path or os.environ.get("PRAHV_JAX_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "prahv_jax", "jax")
+    os.makedirs(path, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+    return path
+
+
+def solve_glide(
+    problem: GlideProblem,
+    *,
+    n_segments: int = 10,
+    intervals_per_segment: int = 4,
+    steps_per_interval: int = 4,
+    options: SolverOptions | None = None,
+    warm_start: GlideSolution | None = None,
+    initial_tf: float | None = None,
+    verify: bool = True,
+) -> GlideSolution:
+    """Solve a glide problem by direct multiple shooting and the interior-point method.
+
+    Args:
+        problem: the `GlideProblem`.
+        n_segments: shooting segments.
+        intervals_per_segment: control intervals per segment (alpha nodes = n_segments x this + 1).
+        steps_per_interval: Tsit5 steps (and dense constraint points) per control interval.
+        options: solver options (default `SolverOptions()`; a warm start lowers the initial barrier).
+        warm_start: a previous solution of a problem with the same sizes, or None (crude start:
+            straight lines in h and v, gamma = 0, alpha = 2 deg).
+        initial_tf: final-time guess [s] for the crude start.
+        verify: also run the PCHIP re-simulation check.
+
+    Returns:
+        A `GlideSolution`; ``converged`` is True only if the stopping criteria hold.
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> from prahv_jax._trajectory._problem import glide_problem
+        >>> sol = solve_glide(glide_problem(paper_model(), "B(30,10-5,5)"))  # doctest: +SKIP
+    """
+    for name, val in (("n_segments", n_segments), ("intervals_per_segment", intervals_per_segment), ("steps_per_interval", steps_per_interval)):
+        if not isinstance(val, (int, np.integer)) or val < 1 or val > 200:
+            raise PrahvInputError(f"{name} must be an integer in 1..200, got {val!r}")
+    tr = Transcription(problem, n_segments=int(n_segments), intervals_per_segment=int(intervals_per_segment), steps_per_interval=int(steps_per_interval))
+    if warm_start is not None:
+        if np.shape(warm_start.z) != (tr.n_variables,) or np.shape(warm_start.mu) != (tr.n_ineq,):
+            raise PrahvInputError("warm_start must come from a problem with the same segments, nodes, steps and constraints")
+        z0, lam0, mu0 = jnp.asarray(warm_start.z), jnp.asarray(warm_start.lam), jnp.asarray(warm_start.mu)
+        options = options or SolverOptions(barrier_init=1e-4)
+    else:
+        z0, lam0, mu0 = tr.initial_guess(tf=initial_tf), None, None
+        options = options or SolverOptions()
+
+    def run(z0, lam0, mu0):
+        return interior_point(tr.evaluate, tr.derivatives, z0, n_eq=tr.n_eq, n_ineq=tr.n_ineq, lam0=lam0, mu0=mu0, options=options)
+
+    t0 = time.perf_counter()
+    compiled = jax.jit(run).lower(z0, lam0, mu0).compile()
+    t1 = time.perf_counter()
+    res: NLPResult = jax.block_until_ready(compiled(z0, lam0, mu0))
+    t2 = time.perf_counter()
+
+    z = np.asarray(res.z)
+    traj = {k: np.asarray(v) for k, v in tr.trajectory(res.z).items()}
+    converged = bool(res.converged)
+    viol = float(res.violation)
+    if converged:
+        message = f"converged in {int(res.iterations)} iterations (violation {viol:.1e}, KKT {float(res.dual_error):.1e})"
+    else:
+        why = "line search failed" if bool(res.failed) else f"iteration limit {options.max_iterations} reached"
+        message = (
+            f"not converged: {why}; scaled constraint violation {viol:.2e} (needs <= {options.constraint_tol:g}), "
+            f"KKT error {float(res.dual_error):.2e}"
+        )
+        if problem.q_max is not None:
+            message += f"; the heating limit {problem.q_max:.3g} W/m^2 may be below what this case can reach"
+    resim = resimulate(tr, res.z) if verify else None
+    return GlideSolution(
+        converged=converged,
+        message=message,
+        final_time=float(traj["final_time"]),
+        path_length=float(traj["path"][-1, -1]),
+        range=float(traj["range"][-1, -1]),
+        peak_heating=float(np.max(traj["heating"])),
+        peak_elevator=float(np.max(np.abs(traj["elevator"]))),
+        max_constraint_violation=viol,
+        iterations=int(res.iterations),
+        compile_seconds=t1 - t0,
+        solve_seconds=t2 - t1,
+        z=z,
+        lam=np.asarray(res.lam),
+        mu=np.asarray(res.mu),
+        transcription=tr,
+        trajectory=traj,
+        resim=resim,
+    )
+
+
+def solution_summary(sol: GlideSolution) -> dict:
+    """Plain-data summary of a `GlideSolution` (the ``prahv glide --json`` fields)."""
+    r = sol.resim
+    return {
+        "converged": sol.converged,
+        "message": sol.message,
+        "final_time_s": sol.final_time,
+        "path_length_m": sol.path_length,
+        "range_m": sol.range,
+        "peak_heating_w_m2": sol.peak_heating,
+        "peak_elevator_deg": sol.peak_elevator / units.DEG,
+        "max_constraint_violation": sol.max_constraint_violation,
+        "resim_final_altitude_m": None if r is None else r.final_altitude,
+        "resim_final_mach": None if r is None else r.final_mach,
+        "resim_altitude_error": None if r is None else r.altitude_error,
+        "resim_speed_error": None if r is None else r.speed_error,
+        "max_continuity_defect": None if r is None else list(r.max_continuity_defect),
+        "iterations": sol.iterations,
+        "compile_seconds": sol.compile_seconds,
+        "solve_seconds": sol.solve_seconds,
+    }
