@@ -24,6 +24,7 @@ from ._aero._model import AbstractAeroModel
 from ._atmosphere import AbstractAtmosphere, US1976
 from ._custom_types import Array, ArrayLike, Float
 from ._errors import PrahvInputError
+from ._validation import check_positive
 from ._gravity import AbstractGravity, ConstantGravity
 
 STATE_NAMES: tuple[str, ...] = ("h", "v", "gamma", "alpha", "q")
@@ -92,6 +93,15 @@ class Vehicle(eqx.Module):
     gravity: AbstractGravity = ConstantGravity()
     s_ref_override: float | None = None
     l_ref_override: float | None = None
+
+    def __check_init__(self):
+        # host-side boundary check (skipped for tracers): mass, inertia and overrides must be > 0
+        check_positive("mass", self.mass, unit="kg")
+        check_positive("inertia", self.inertia, unit="kg m^2")
+        if self.s_ref_override is not None:
+            check_positive("s_ref_override", self.s_ref_override, unit="m^2")
+        if self.l_ref_override is not None:
+            check_positive("l_ref_override", self.l_ref_override, unit="m")
 
     @property
     def s_ref(self):
