@@ -188,12 +188,12 @@ def _resolve_model(name: str):
 def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_RTOL) -> list[dict]:
     """Entry-by-entry comparison of trim, A, B and poles with the paper's Eq. 12.
 
-    Each row: ``quantity`` (e.g. ``"A[1,3]"``, row/col as h, v, gamma, alpha, q = 0..4),
+    Each row: ``model``, ``quantity`` (e.g. ``"A[1,3]"``, row/col as h, v, gamma, alpha, q = 0..4),
     ``unit``, ``paper``, ``project`` (exact linearisation, paper convention), ``rel_diff``
     (project - paper) / |paper| (None where the paper prints 0), ``agrees`` (within `rtol`, or
     |project| <= 1e-9 of the column's scale where the paper prints 0), and for the paper model
-    ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed) and
-    ``explanation``. Poles are matched to the printed ones by nearest assignment and carry the
+    ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed);
+    ``explanation`` for every row. Poles are matched to the printed ones by nearest assignment and carry the
     ``mode`` from participation factors.
 
     Args:
@@ -213,6 +213,8 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
 
     aero = _resolve_model(model) if isinstance(model, str) else model
     is_paper = isinstance(model, str) and model == "paper"
+    model_name = model if isinstance(model, str) else getattr(aero, "name", type(aero).__name__)
+    other = f"the {model_name} model's aerodynamic derivatives differ from Eq. 9's"
     vehicle = Vehicle(aero=aero, mass=c.PAPER_STABILITY_MASS_KG, inertia=c.PAPER_STABILITY_INERTIA_KG_M2)
     lin, trim_deg = eq12_linearization(vehicle)
     rec, rec_trim = paper_reading_linearization(vehicle) if is_paper else (None, None)
@@ -224,6 +226,7 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
     def add(quantity, unit, paper, project, scale, reading=None, explanation=""):
         ok = _agrees(project, paper, scale, rtol)
         row = {
+            "model": model_name,
             "quantity": quantity,
             "unit": unit,
             "paper": paper,
@@ -235,6 +238,10 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
             row["paper_reading"] = reading
             row["reading_agrees"] = None if reading is None else bool(_agrees(reading, paper, scale, rtol))
             row["explanation"] = "agrees" if ok else explanation
+        else:
+            row["explanation"] = "agrees" if ok else (
+                f"{other}; paper side: {explanation}" if not explanation.startswith("differs") else other
+            )
         rows.append(row)
 
     trim_text = (
@@ -286,6 +293,7 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
             paper_v, proj_v = float(get(p)), float(get(proj_ev[k]))
             rec_v = None if rec_ev is None else float(get(rec_ev[k]))
             row = {
+                "model": model_name,
                 "quantity": f"pole[{k}].{part}",
                 "unit": "1/s",
                 "paper": paper_v,
@@ -299,6 +307,8 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
                 row["paper_reading"] = rec_v
                 row["reading_agrees"] = None if rec_v is None else bool(_agrees(rec_v, paper_v, scale, rtol))
                 row["explanation"] = "agrees" if row["agrees"] else _EXPLAIN_POLE.get(printed_kinds[k], "follows from the A entries that differ")
+            else:
+                row["explanation"] = "agrees" if row["agrees"] else f"{other} (and the paper's own A differs, see the paper model)"
             rows.append(row)
     return rows
 
