@@ -34,8 +34,18 @@ def atomic_path(path: str | os.PathLike):
         ...     dataset.to_netcdf(tmp)
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    if target.is_dir():
+        raise PrahvInputError(f"cannot write {target}: it is a folder (give a file name)")
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise PrahvInputError(f"cannot write {target}: {parent} is a file, not a folder")
+            break
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)
+    except OSError as exc:  # unwritable folder, a file where a folder should be, read-only disk ...
+        raise PrahvInputError(f"cannot write {target}: {exc.strerror or exc}") from None
     os.close(fd)
     try:
         yield Path(tmp)

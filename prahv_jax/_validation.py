@@ -12,14 +12,15 @@ import jax
 from ._errors import PrahvInputError
 
 
-def _concrete(value):
+def _concrete(value, name: str | None = None):
     """Return `value` as a NumPy array, or None when it is a JAX tracer."""
     if isinstance(value, jax.core.Tracer):
         return None
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:  # e.g. a string
-        raise PrahvInputError(f"expected a number, got {value!r}") from exc
+        what = f"{name}: " if name else ""
+        raise PrahvInputError(f"{what}expected a number, got {value!r}") from exc
 
 
 def check_range(name: str, value, lo: float, hi: float, *, unit: str = "", inclusive: bool = True):
@@ -35,7 +36,7 @@ def check_range(name: str, value, lo: float, hi: float, *, unit: str = "", inclu
     Returns:
         `value`, unchanged.
     """
-    arr = _concrete(value)
+    arr = _concrete(value, name)
     if arr is None:
         return value
     u = f" {unit}" if unit else ""
@@ -53,7 +54,7 @@ def check_range(name: str, value, lo: float, hi: float, *, unit: str = "", inclu
 
 def check_positive(name: str, value, *, unit: str = ""):
     """Raise `PrahvInputError` unless every element of `value` is finite and > 0."""
-    arr = _concrete(value)
+    arr = _concrete(value, name)
     if arr is None:
         return value
     u = f" {unit}" if unit else ""
