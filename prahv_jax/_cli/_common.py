@@ -30,11 +30,15 @@ def finite_float(text: str) -> float:
     return value
 
 
+MAX_BREAKPOINTS = 100_000  # per axis: far beyond any useful table, far below a memory error
+
+
 def parse_range(text: str, *, name: str = "range") -> np.ndarray:
     """Parse ``start:stop:step`` (inclusive of stop) or ``v1,v2,...`` or a single value.
 
     Raises:
-        PrahvInputError: malformed text, non-finite values or a non-positive step.
+        PrahvInputError: malformed text, non-finite values, a non-positive step or more than
+            `MAX_BREAKPOINTS` values.
     """
     try:
         if ":" in text:
@@ -46,11 +50,19 @@ def parse_range(text: str, *, name: str = "range") -> np.ndarray:
                 raise PrahvInputError(f"{name}: values must be finite, got {text!r}")
             if step <= 0 or stop < start:
                 raise PrahvInputError(f"{name}: need start <= stop and step > 0 in start:stop:step, got {text!r}")
-            n = int(np.floor((stop - start) / step + 1e-9)) + 1
-            return start + step * np.arange(n)
+            count = np.floor((stop - start) / step + 1e-9) + 1
+            if count > MAX_BREAKPOINTS:
+                raise PrahvInputError(
+                    f"{name}: {text!r} gives {count:.3g} breakpoints; at most {MAX_BREAKPOINTS} are allowed (use a larger step)"
+                )
+            return start + step * np.arange(int(count))
         values = np.array([float(p) for p in text.split(",")])
+    except PrahvInputError:
+        raise
     except ValueError:
         raise PrahvInputError(f"{name}: expected start:stop:step or comma-separated numbers, got {text!r}") from None
     if not np.all(np.isfinite(values)):
         raise PrahvInputError(f"{name}: values must be finite, got {text!r}")
+    if values.size > MAX_BREAKPOINTS:
+        raise PrahvInputError(f"{name}: {values.size} breakpoints given; at most {MAX_BREAKPOINTS} are allowed")
     return values
