@@ -17,8 +17,8 @@ the tip to x0 < 0 and stretched to reach R1 at L1:
     r(x) = R1 ((x - x0) / (L1 - x0))^n   on  x_t <= x <= L1,
 
 with x0 fixed by "the sphere's front is at x = 0" (a fixed point, solved by iteration; the
-tangency itself by bisection in log(xi) and one Newton step, which carries the exact implicit
-derivative). The stretch is ~1 % of L1. For n > 1/2, r sqrt(1 + r'^2) grows monotonically with
+tangency by bisection in log(xi); then one Newton step on both conditions with the live
+parameters, which carries the exact implicit derivative). The stretch is ~1 % of L1. For n > 1/2, r sqrt(1 + r'^2) grows monotonically with
 xi, so the tangency is unique; at n <= 1/2 the tip is blunter than the sphere and none exists
 (the supported range is n in [0.55, 1], constants.NOSE_EXPONENT_MIN).
 
@@ -28,6 +28,7 @@ through a guarded square root, so values and gradients stay finite, tip included
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import jax
@@ -74,25 +75,29 @@ def _log_f(u, n, R1, Rn, log_lp):
 
 
 def _tangency_log_xi(n, R1, Rn, lp):
-    """Solve r sqrt(1 + r'^2) = Rn for u = log(xi): bisection, then one Newton step."""
+    """Solve r sqrt(1 + r'^2) = Rn for u = log(xi) by bisection (host of the fixed point; no gradient)."""
     log_lp = jnp.log(lp)
-    lo0 = jax.lax.stop_gradient(log_lp - 60.0)
-    hi0 = jax.lax.stop_gradient(log_lp)
-    ns, R1s, Rns, log_lps = (jax.lax.stop_gradient(a) for a in (n, R1, Rn, log_lp))
 
     def body(_, bracket):
         lo, hi = bracket
         mid = 0.5 * (lo + hi)
-        pos = _log_f(mid, ns, R1s, Rns, log_lps) > 0.0
+        pos = _log_f(mid, n, R1, Rn, log_lp) > 0.0
         return jnp.where(pos, lo, mid), jnp.where(pos, mid, hi)
 
-    lo, hi = jax.lax.fori_loop(0, _BISECTION_STEPS, body, (lo0, hi0))
-    u = jax.lax.stop_gradient(0.5 * (lo + hi))
-    g = _log_f(u, n, R1, Rn, log_lp)
-    dg = jax.grad(_log_f)(u, n, R1, Rn, log_lp)  # > 2n - 1 > 0 for n > 1/2
-    return u - g / dg
+    lo, hi = jax.lax.fori_loop(0, _BISECTION_STEPS, body, (log_lp - 60.0, log_lp))
+    return 0.5 * (lo + hi)
 
 
+def _residual(z, n, R1, Rn, L1):
+    """Tangency and tip-at-origin conditions for z = (x0, log xi_t)."""
+    x0, u = z[0], z[1]
+    log_lp = jnp.log(L1 - x0)
+    xi = jnp.exp(u)
+    r = R1 * jnp.exp(n * (u - log_lp))
+    return jnp.stack([_log_f(u, n, R1, Rn, log_lp), x0 + xi + n * r * r / xi - Rn])
+
+
+@jax.jit
 def nose_shape(params: GeometryParams) -> NoseShape:
     """Solve the tangent spherical tip and the apex shift of the power-law nose.
 
@@ -108,20 +113,25 @@ def nose_shape(params: GeometryParams) -> NoseShape:
         0.0136...
     """
     n, R1, Rn, L1 = (jnp.asarray(a, dtype=float) for a in (params.n, params.R1, params.Rn, params.L1))
+    ns, R1s, Rns, L1s = (jax.lax.stop_gradient(a) for a in (n, R1, Rn, L1))
 
-    def tangency(x0):
-        lp = L1 - x0
-        u = _tangency_log_xi(n, R1, Rn, lp)
+    def step(_, z):  # fixed point on x0; contraction factor 0.01 (n = 0.75) to 0.2 (n = 1)
+        u = _tangency_log_xi(ns, R1s, Rns, L1s - z[0])
         xi = jnp.exp(u)
-        r = R1 * jnp.exp(n * (u - jnp.log(lp)))
-        slope = n * r / xi
-        return lp, xi, r, slope
+        r = R1s * jnp.exp(ns * (u - jnp.log(L1s - z[0])))
+        return jnp.stack([-(xi + ns * r * r / xi - Rns), u])
 
-    x0 = jnp.zeros_like(L1)
-    for _ in range(_FIXED_POINT_STEPS):  # contraction factor 0.01 (n=0.75) to 0.2 (n=1)
-        lp, xi, r, slope = tangency(x0)
-        x0 = -(xi + r * slope - Rn)
-    lp, xi, r, slope = tangency(x0)
+    z = jax.lax.fori_loop(0, _FIXED_POINT_STEPS, step, jnp.zeros(2, dtype=L1.dtype))
+    z = jax.lax.stop_gradient(z)
+    # One Newton step on the full system with live parameters: at the converged root its
+    # derivative is the exact implicit derivative -J^-1 dF/dp, and no loop is differentiated.
+    jac = jax.jacfwd(_residual)(z, n, R1, Rn, L1)
+    z = z - jnp.linalg.solve(jac, _residual(z, n, R1, Rn, L1))
+    x0, u = z[0], z[1]
+    lp = L1 - x0
+    xi = jnp.exp(u)
+    r = R1 * jnp.exp(n * (u - jnp.log(lp)))
+    slope = n * r / xi
     x_c = x0 + xi + r * slope
     return NoseShape(
         x0=x0, lp=lp, xi_t=xi, x_t=x0 + xi, r_t=r, slope_t=slope, x_c=x_c, theta_t=jnp.arctan2(1.0, slope)
@@ -133,6 +143,7 @@ def _safe_sqrt(a):
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, a, 1.0)), 0.0)
 
 
+@jax.jit
 def profile_radius(params: GeometryParams, x: Float[ArrayLike, "*s"]) -> Float[Array, "*s"]:
     """Radius r(x) of the body of revolution [m] at stations `x` [m]; 0 outside [0, L3].
 
@@ -180,6 +191,7 @@ def segment_counts(n_axial: int) -> tuple[int, int, int, int]:
     return n_cap, n_axial - n_cap - n_frustum - n_cyl, n_frustum, n_cyl
 
 
+@functools.partial(jax.jit, static_argnums=1)
 def profile_stations(params: GeometryParams, n_axial: int) -> tuple[Float[Array, "ring"], Float[Array, "ring"]]:
     """Axial stations and radii of the body's rings, tip excluded (the tip is x = 0, r = 0).
 
@@ -232,6 +244,7 @@ class BodyReference(NamedTuple):
     base_area: Scalar
 
 
+@jax.jit
 def body_reference(params: GeometryParams) -> BodyReference:
     """Volume, lateral area and base area of the exact body of revolution.
 

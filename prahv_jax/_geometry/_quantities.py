@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -30,6 +31,7 @@ class PanelGeometry(NamedTuple):
     centroids: Float[Array, "tri 3"]
 
 
+@jax.jit
 def triangle_geometry(triangles: Float[Array, "tri 3 3"]) -> PanelGeometry:
     """Outward unit normals, areas and centroids of counter-clockwise triangles.
 
@@ -107,6 +109,7 @@ class MeshProperties(NamedTuple):
     max_cross_section_area: Scalar
 
 
+@jax.jit
 def mesh_properties(mesh: Mesh) -> MeshProperties:
     """Volume, wetted/base/fin areas, length, max radius and frontal area of `mesh`.
 
