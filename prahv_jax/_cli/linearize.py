@@ -6,6 +6,10 @@ from ._common import add_json_flag, finite_float
 from .trim import add_condition_flags, check_condition, resolve_model
 
 
+MASS_RANGE_KG = (1.0, 1.0e7)  # accepted --mass-kg [kg]
+INERTIA_RANGE_KG_M2 = (1.0, 1.0e12)  # accepted --inertia-kg-m2 [kg m^2]
+
+
 def register(subparsers) -> None:
     """Add the ``linearize`` subcommand."""
     from .. import constants as c
@@ -18,9 +22,9 @@ def register(subparsers) -> None:
         "in deg, rows as written).",
     )
     add_condition_flags(p, defaults=True)
-    p.add_argument("--mass-kg", type=finite_float, default=c.PAPER_STABILITY_MASS_KG, help="mass [kg] (default 2900)")
+    p.add_argument("--mass-kg", type=finite_float, default=c.PAPER_STABILITY_MASS_KG, help="mass [kg] (1..1e7, default 2900)")
     p.add_argument(
-        "--inertia-kg-m2", type=finite_float, default=c.PAPER_STABILITY_INERTIA_KG_M2, help="pitch inertia [kg m^2] (default 1e7)"
+        "--inertia-kg-m2", type=finite_float, default=c.PAPER_STABILITY_INERTIA_KG_M2, help="pitch inertia [kg m^2] (1..1e12, default 1e7)"
     )
     p.add_argument("--gamma-deg", type=finite_float, default=0.0, help="flight-path angle [deg] (default 0)")
     p.add_argument("--units", choices=("si", "paper", "deg"), default="si", help="convention of x0, u0, A, B (default si)")
@@ -41,6 +45,9 @@ def run(args) -> dict:
 
     check_positive("--mass-kg", args.mass_kg, unit="kg")
     check_positive("--inertia-kg-m2", args.inertia_kg_m2, unit="kg m^2")
+    # beyond these the Jacobians over/underflow (inf/NaN in A, B): refuse rather than print garbage
+    check_range("--mass-kg", args.mass_kg, MASS_RANGE_KG[0], MASS_RANGE_KG[1], unit="kg")
+    check_range("--inertia-kg-m2", args.inertia_kg_m2, INERTIA_RANGE_KG_M2[0], INERTIA_RANGE_KG_M2[1], unit="kg m^2")
     check_range("--gamma-deg", args.gamma_deg, -90.0, 90.0, unit="deg", inclusive=False)
     aero = resolve_model(args.model)
     mach, alpha, h, limit = check_condition(args, aero)
@@ -48,6 +55,10 @@ def run(args) -> dict:
     x0, u0 = operating_point(vehicle, h, mach, alpha, gamma=args.gamma_deg * units.DEG)
     check_trim(aero, mach, alpha, h, u0, elevator_limit=limit)
     lin = linearize(vehicle, x0, u0, units=args.units)
+    if not (np.all(np.isfinite(np.asarray(lin.a))) and np.all(np.isfinite(np.asarray(lin.b)))):
+        from .._errors import PrahvFailure
+
+        raise PrahvFailure("the linearisation has non-finite entries in A or B at this operating point")
     p = poles(lin)
     modes = identify_modes(lin)
     return {
