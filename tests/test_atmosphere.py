@@ -1,0 +1,82 @@
+"""US Standard Atmosphere 1976 against the published tables (NOAA/NASA/USAF 1976)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from prahv_jax import US1976, constants, geopotential_altitude
+from tests.helpers import assert_allclose
+
+# US76 Table I (geometric altitude [m]: T [K], p [Pa], rho [kg/m^3]), 5 significant digits.
+TABLE = [
+    (0.0, 288.15, 1.01325e5, 1.2250),
+    (1000.0, 281.651, 8.9876e4, 1.1117),
+    (5000.0, 255.676, 5.4048e4, 7.3643e-1),
+    (10000.0, 223.252, 2.6500e4, 4.1351e-1),
+    (15000.0, 216.650, 1.2111e4, 1.9476e-1),
+    (20000.0, 216.650, 5.5293e3, 8.8910e-2),
+    (25000.0, 221.552, 2.5492e3, 4.0084e-2),
+    (30000.0, 226.509, 1.1970e3, 1.8410e-2),
+    (40000.0, 250.350, 2.8714e2, 3.9957e-3),
+    (50000.0, 270.650, 7.9779e1, 1.0269e-3),
+    (60000.0, 247.021, 2.1958e1, 3.0968e-4),
+    (70000.0, 219.585, 5.2209e0, 8.2829e-5),
+    (80000.0, 198.639, 1.0524e0, 1.8458e-5),
+    (86000.0, 186.87, 3.7338e-1, 6.958e-6),
+]
+
+
+@pytest.mark.parametrize("z, t, p, rho", TABLE)
+def test_table_values(z, t, p, rho):
+    s = US1976()(z)
+    # 0.01% (issue 3); the table's own rounding is below that.
+    assert_allclose(s.temperature, t, rtol=1e-4)
+    assert_allclose(s.pressure, p, rtol=1e-4)
+    assert_allclose(s.density, rho, rtol=1e-4)
+
+
+def test_speed_of_sound_and_viscosity():
+    s = US1976()(jnp.array([0.0, 30e3]))
+    assert_allclose(s.speed_of_sound, [340.294, 301.71], rtol=2e-5)  # REFERENCES.md, US76 tables
+    assert_allclose(s.viscosity[0], 1.7894e-5, rtol=1e-4)  # US76 sea-level mu
+    t = s.temperature
+    assert_allclose(s.viscosity, 1.458e-6 * t**1.5 / (t + 110.4), rtol=1e-14)
+
+
+def test_continuity_across_layer_bases():
+    atm = US1976()
+    r0 = constants.EARTH_RADIUS_M
+    for hb in constants.US76_H_BASE_M[1:]:
+        z = r0 * hb / (r0 - hb)  # geometric altitude of the base
+        if z > constants.US76_MAX_GEOMETRIC_ALTITUDE_M:
+            continue
+        below, above = atm(z - 1e-4), atm(z + 1e-4)
+        for f in ("temperature", "pressure", "density", "speed_of_sound", "viscosity"):
+            assert_allclose(getattr(below, f), getattr(above, f), rtol=1e-7, err_msg=f"{f} at {hb} m")
+
+
+def test_geopotential():
+    assert_allclose(geopotential_altitude(30e3), 6356766 * 30e3 / (6356766 + 30e3), rtol=1e-15)
+
+
+def test_gradients_finite_and_match_central_differences():
+    atm = US1976()
+    z = jnp.concatenate([jnp.linspace(0.0, 86e3, 173), jnp.array([11019.1, 20063.1, 32161.9, 47350.1, 51412.5, 71802.0])])
+    fields = ("temperature", "pressure", "density", "speed_of_sound", "viscosity")
+    for f in fields:
+        g = jax.jit(jax.vmap(jax.grad(lambda x, f=f: getattr(atm(x), f))))(z)
+        assert np.all(np.isfinite(g)), f
+    zz = jnp.array([500.0, 15e3, 28e3, 55e3, 75e3])
+    for f in ("pressure", "density", "temperature"):
+        fn = jax.jit(jax.vmap(lambda x, f=f: getattr(atm(x), f)))
+        g = jax.jit(jax.vmap(jax.grad(lambda x, f=f: getattr(atm(x), f))))(zz)
+        h = 0.5
+        fd = (fn(zz + h) - fn(zz - h)) / (2 * h)
+        assert_allclose(g, fd, rtol=1e-6, atol=1e-12, err_msg=f)
+
+
+def test_shapes_and_dtype():
+    s = US1976()(jnp.zeros((2, 3)))
+    assert s.density.shape == (2, 3)
+    assert US1976().max_altitude == 86e3
