@@ -145,3 +145,6 @@ from ._paper_eq12 import FrozenAtmosphere as FrozenAtmosphere
 
 # --- design -------------------------------------------------------------------------------
 # (design section)
+
+# --- reproduce ---
+from ._reproduce._pipeline import reproduce as reproduce

@@ -217,7 +217,7 @@ def verdict(project, paper, *, rtol: float = 0.02, note: str = "") -> str:
 
     Example:
         >>> verdict(1.001, 1.0)
-        'agrees (+0.1%)'
+        'agrees (+0.10%)'
     """
     if project is None:
         return "not computed"
@@ -228,7 +228,8 @@ def verdict(project, paper, *, rtol: float = 0.02, note: str = "") -> str:
         except (TypeError, ValueError):
             return "—"
         return "agrees (both 0)" if same else ("differs (paper prints 0)" + (f": {note}" if note else ""))
-    text = f"{100 * r:+.2g}%"
+    pct = 100.0 * r
+    text = f"{pct:+.2f}%" if abs(pct) < 10 else f"{pct:+.0f}%"
     if abs(r) <= rtol:
         return f"agrees ({text})"
     return f"differs ({text})" + (f": {note}" if note else "")

@@ -143,29 +143,34 @@ def plot_trim_stability(path, alpha_deg, mach_list, trim_deg, cm_cl, cl, cm, *, 
 
 
 def plot_pole_map(path, poles: dict) -> Path:
-    """Poles in the complex plane [1/s], one marker set per model.
+    """Poles in the complex plane [1/s]: paper-convention poles (left) and SI poles (right).
 
     Args:
         path: output PNG.
-        poles: ``{label: complex array}``.
+        poles: ``{label: complex array}``; labels containing "SI" go to the right panel, the
+            others (the printed poles and the paper-convention ones) to the left.
 
     Returns:
         The path written.
     """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=110)
-    markers = ["x", "o", "s", "^", "D"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=110)
+    markers = ["x", "o", "s", "^", "D", "v", "P"]
     for k, (label, p) in enumerate(poles.items()):
         p = np.asarray(p, dtype=complex)
-        ax.plot(p.real, p.imag, markers[k % len(markers)], ms=8, mfc="none", mew=1.5, label=label)
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel("real part [1/s]")
-    ax.set_ylabel("imaginary part [1/s]")
-    ax.set_title("Poles at 30 km, Mach 10, alpha 1 deg (right of the line: unstable)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax = axes[1] if "SI" in label else axes[0]
+        ax.plot(p.real, p.imag, markers[k % len(markers)], ms=9, mfc="none", mew=1.5, label=label)
+    titles = ("paper convention (alpha, elevator in deg)", "SI (radians throughout)")
+    for ax, t in zip(axes, titles):
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xlabel("real part [1/s]")
+        ax.set_ylabel("imaginary part [1/s]")
+        ax.set_title(f"Poles, 30 km, Mach 10, alpha 1 deg: {t}", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.text(0.5, 0.01, "right of the vertical line: unstable", ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     return _save(fig, path)
 
 

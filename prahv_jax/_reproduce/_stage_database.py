@@ -53,9 +53,19 @@ def stage_database(ctx: Context) -> None:
         "paper's references for every comparison. Inputs of Eq. 8: Mach [-], alpha [deg], elevator [deg], H [km]."
     )
     rows = []
+    scale = {}
     for r in cmp["coefficients"]:
-        rows.append([r["symbol"], r["coefficient"], r["term"], r["paper"], r["project"], r["project_paper_ref"],
-                     verdict(r["project_paper_ref"], r["paper"], rtol=0.1, note="different vehicle data (fins, n chosen)")])
+        if r["project_paper_ref"] is not None:
+            scale[r["coefficient"]] = max(scale.get(r["coefficient"], 0.0), abs(r["project_paper_ref"]))
+    for r in cmp["coefficients"]:
+        pr = r["project_paper_ref"]
+        if pr is not None and abs(pr) <= 1e-9 * scale.get(r["coefficient"], 1.0):
+            v = ("differs: 0 here (round-off) because the panel model's CL and Cm are odd and CD even in (alpha, elevator) "
+                 "jointly, by the vehicle's symmetry; the paper's term is not 0")
+            pr = 0.0
+        else:
+            v = verdict(pr, r["paper"], rtol=0.1, note="different vehicle data (fins and n chosen, friction)")
+        rows.append([r["symbol"], r["coefficient"], r["term"], r["paper"], r["project"], pr, v])
     sec.table(["symbol", "coefficient", "term", "paper Eq. 9", "project (own refs)", "project (paper refs)", "verdict (10%)"], rows,
               caption="Eq. 9: fitted coefficients of the Eq. 8 forms")
     rows = []

@@ -64,7 +64,7 @@ def stage_mesh(ctx: Context) -> None:
         [
             ["triangles", n_tri, f"resolution '{ctx.settings.resolution}'"],
             ["nose exponent n [-]", float(params.n), "not given by the paper; chosen (SPEC section 1)"],
-            ["volume [m^3]", float(props.volume), f"exact body of revolution {float(ref.volume):.5g} (+fins); mesh - exact: {100 * vol_err:+.2f}%"],
+            ["volume [m^3]", float(props.volume), f"exact body of revolution without fins {float(ref.volume):.5g}; mesh with fins - exact body: {100 * vol_err:+.2f}% (flat facets cut the round body)"],
             ["wetted area [m^2]", float(props.wetted_area), "all faces but base and fin roots"],
             ["base area [m^2]", float(props.base_area), f"exact pi R2^2 = {float(ref.base_area):.5g}"],
             ["fin wetted area [m^2]", float(props.fin_wetted_area), "four fins, chosen from Iskander pictures"],
