@@ -138,7 +138,25 @@ def aero_forces(
     alpha: Float[ArrayLike, "*b"],
     elevator: Float[ArrayLike, "*b"],
 ) -> Forces:
-    """Lift, drag and moment at altitude [m], speed [m/s], alpha [rad], elevator [rad]."""
+    """Lift, drag and pitching moment at one (or a batch of) flight condition(s).
+
+    Args:
+        vehicle: `Vehicle` (aero model, reference area and length, atmosphere, gravity).
+        altitude: geometric altitude [m].
+        speed: airspeed [m/s] (> 0).
+        alpha: angle of attack [rad].
+        elevator: elevator deflection [rad].
+
+    Returns:
+        `Forces` of the broadcast shape: lift, drag [N], moment [N m], Mach [-], qbar [Pa],
+        density [kg/m^3], g [m/s^2].
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> f = aero_forces(Vehicle(aero=paper_model(), mass=2900.0), 30e3, 3017.0, 0.01745, 0.1324)
+        >>> round(float(f.qbar * 0.9755))  # qbar S_ref [N], SPEC section 3
+        81734
+    """
     atm = vehicle.atmosphere(altitude)
     mach = speed / atm.speed_of_sound
     qbar = 0.5 * atm.density * speed**2
@@ -164,6 +182,22 @@ def longitudinal_dynamics(
         \\dot h = v\\sin\\gamma,\\quad \\dot v = (-D - m g \\sin\\gamma)/m,\\quad
         \\dot\\gamma = (L - m g\\cos\\gamma)/(m v),\\quad \\dot\\alpha = q - \\dot\\gamma,\\quad
         \\dot q = M / I
+
+    Args:
+        y: state [h [m], v [m/s], gamma [rad], alpha [rad], q [rad/s]].
+        elevator: elevator deflection [rad].
+        vehicle: `Vehicle`.
+
+    Returns:
+        [h_dot [m/s], v_dot [m/s^2], gamma_dot [rad/s], alpha_dot [rad/s], q_dot [rad/s^2]].
+        Under jit, v <= 0 raises through `equinox.error_if` instead of returning inf/NaN.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from prahv_jax import paper_model
+        >>> veh = Vehicle(aero=paper_model(), mass=2900.0, inertia=1e7)
+        >>> longitudinal_dynamics(jnp.array([30e3, 3017.0, 0.0, 0.01745, 0.0]), 0.1324, veh).shape
+        (5,)
     """
     h, v, gamma, alpha, q = y[0], y[1], y[2], y[3], y[4]
     v = _guard_speed(v)
@@ -195,6 +229,23 @@ def point_mass_dynamics(
     """Eq. 13: time derivative of [h, v, gamma] (SI, rad) at angle of attack alpha [rad].
 
     The elevator [rad] is the pitch trim (Cm = 0) at the current condition unless given.
+
+    Args:
+        y: state [h [m], v [m/s], gamma [rad]].
+        alpha: angle of attack [rad] (the control).
+        vehicle: `Vehicle` (mass; inertia unused).
+        elevator: elevator [rad], or None for the pitch trim (`trim_elevator`, implicit
+            derivatives).
+
+    Returns:
+        [h_dot [m/s], v_dot [m/s^2], gamma_dot [rad/s]]; v <= 0 raises (`equinox.error_if`).
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from prahv_jax import paper_model
+        >>> veh = Vehicle(aero=paper_model(), mass=900.0)
+        >>> point_mass_dynamics(jnp.array([30e3, 3017.0, 0.0]), 0.01745, veh).shape
+        (3,)
     """
     from ._trim import trim_elevator  # local import: trim sits beside dynamics in the layering
 

@@ -53,8 +53,8 @@ def trim_elevator(
     Example:
         >>> from prahv_jax import paper_model
         >>> d = trim_elevator(paper_model(), 10.0, 1.0 * units.DEG, 30e3)
-        >>> round(float(d) / units.DEG, 3)
-        7.597
+        >>> round(float(d) / units.DEG, 3)  # Eq. 9 with H in km; the printed 7.5972 needs H in m
+        7.583
     """
     mach, alpha, altitude = jnp.broadcast_arrays(
         *(jnp.asarray(x, dtype=jnp.result_type(x, float)) for x in (mach, alpha, altitude))
@@ -113,6 +113,11 @@ def check_trim(
         )
 
 
+def _default_tolerance(x, f64_value: float) -> float:
+    """Residual tolerance for the dtype of `x`: `f64_value` in float64, 1e-5 in float32."""
+    return f64_value if jnp.asarray(x).dtype == jnp.float64 else 1e-5
+
+
 def _check_condition(aero: AbstractAeroModel, mach, alpha, altitude) -> None:
     env = aero.envelope
     check_range("mach", mach, *env.mach)
@@ -133,7 +138,7 @@ def pitch_trim(
     *,
     elevator_limit: float | None = None,
     initial: float = 0.0,
-    tolerance: float = 1e-8,
+    tolerance: float | None = None,
 ) -> Float[Array, "*batch"]:
     """Checked pitch trim: elevator [rad] with Cm = 0, batched over any grid (paper Fig. 10a).
 
@@ -150,7 +155,7 @@ def pitch_trim(
         elevator_limit: largest |elevator| accepted [rad]; default the model's envelope
             (the paper model: 20 deg).
         initial: Newton starting guess [rad].
-        tolerance: largest |Cm| accepted as trimmed [-].
+        tolerance: largest |Cm| accepted as trimmed [-] (default 1e-8 in float64, 1e-5 in float32).
 
     Returns:
         Trim elevator [rad], broadcast shape of the inputs.
@@ -170,6 +175,8 @@ def pitch_trim(
         raise PrahvInputError(f"elevator_limit must be a finite positive angle, got {elevator_limit!r}")
     mach, alpha, altitude = jnp.broadcast_arrays(*(jnp.asarray(x, dtype=float) for x in (mach, alpha, altitude)))
     d = _trim_elevator_jit(aero, mach, alpha, altitude, jnp.asarray(initial, dtype=float))
+    if tolerance is None:
+        tolerance = _default_tolerance(d, 1e-8)
     check_trim(aero, mach, alpha, altitude, d, elevator_limit=elevator_limit, tolerance=tolerance)
     return d
 
@@ -252,7 +259,7 @@ def equilibrium_trim(
     elevator_limit: float | None = None,
     initial_alpha: float = 2.0 * units.DEG,
     iterations: int = 30,
-    tolerance: float = 1e-9,
+    tolerance: float | None = None,
 ) -> EquilibriumTrim:
     """Full equilibrium trim of the Eq. 11 model (q = 0) by Newton's method in JAX.
 
@@ -271,7 +278,7 @@ def equilibrium_trim(
         elevator_limit: largest |elevator| accepted [rad]; default the aero envelope.
         initial_alpha: Newton starting alpha [rad].
         iterations: Newton iterations (static).
-        tolerance: largest normalised residual accepted [-].
+        tolerance: largest normalised residual accepted [-] (default 1e-9 in float64, 1e-5 in float32).
 
     Returns:
         `EquilibriumTrim` of the broadcast shape of `altitude` and `speed`.
@@ -303,6 +310,8 @@ def equilibrium_trim(
     d0 = float(trim_elevator(aero, float(np.mean(mach)), initial_alpha, float(np.mean(h))))
     z0 = jnp.array([initial_alpha, d0, 0.0][:n])
     z, res = _equilibrium_batch(vehicle, jnp.asarray(h), jnp.asarray(v), flight, z0, iterations, 60.0 * units.DEG)
+    if tolerance is None:
+        tolerance = _default_tolerance(z, 1e-9)
     alpha, elev = z[..., 0], z[..., 1]
     gamma = z[..., 2] if flight == "glide" else jnp.zeros_like(alpha)
     lo, hi = env.elevator if elevator_limit is None else (-elevator_limit, elevator_limit)

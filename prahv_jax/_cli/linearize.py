@@ -40,7 +40,7 @@ def run(args) -> dict:
     from .._dynamics import STATE_NAMES, Vehicle
     from .._linearize import CONTROL_UNITS, STATE_UNITS, controllability_rank, linearize, operating_point, poles
     from .._stability import identify_modes
-    from .._trim import check_trim
+    from .._trim import _default_tolerance, check_trim
     from .._validation import check_positive, check_range
 
     check_positive("--mass-kg", args.mass_kg, unit="kg")
@@ -53,7 +53,7 @@ def run(args) -> dict:
     mach, alpha, h, limit = check_condition(args, aero)
     vehicle = Vehicle(aero=aero, mass=args.mass_kg, inertia=args.inertia_kg_m2)
     x0, u0 = operating_point(vehicle, h, mach, alpha, gamma=args.gamma_deg * units.DEG)
-    check_trim(aero, mach, alpha, h, u0, elevator_limit=limit)
+    check_trim(aero, mach, alpha, h, u0, elevator_limit=limit, tolerance=_default_tolerance(u0, 1e-8))
     lin = linearize(vehicle, x0, u0, units=args.units)
     if not (np.all(np.isfinite(np.asarray(lin.a))) and np.all(np.isfinite(np.asarray(lin.b)))):
         from .._errors import PrahvFailure
