@@ -7,6 +7,7 @@ rerun the same command and it continues from the chunks already written.
 from __future__ import annotations
 
 import argparse
+import re
 import time
 
 import numpy as np
@@ -39,6 +40,9 @@ def register(subparsers) -> None:
     p.add_argument("--chunk-size", type=int, default=1, help="Mach breakpoints per checkpoint chunk (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--chunk-delay", type=float, default=0.0, help=argparse.SUPPRESS)
+    # Let range values that start with a minus sign (``--alpha-deg -10:10:1``) be values, not options:
+    # argparse only recognises plain negative numbers by default.
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[\d.]+[:,][-\d.:,]*$")
     add_force_flag(p)
     add_json_flag(p)
     p.set_defaults(func=run)
