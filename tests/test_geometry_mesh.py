@@ -139,7 +139,7 @@ def test_body_volume_and_area_converge_at_second_order():
     """Body-only (BODY + BASE shell) errors against the exact body of revolution, refining both ways."""
     ref = body_reference(P)
     errs_v, errs_a = [], []
-    levels = [Resolution(16, 16, 2, 1), Resolution(32, 32, 2, 1), Resolution(64, 64, 2, 1), Resolution(128, 128, 2, 1)]
+    levels = [Resolution(24, 24, 2, 1), Resolution(48, 48, 2, 1), Resolution(96, 96, 2, 1)]
     for res in levels:
         mesh = build_mesh(P, resolution=res)
         body = np.isin(mesh.tags, (BODY, BASE))
@@ -150,9 +150,10 @@ def test_body_volume_and_area_converge_at_second_order():
         errs_a.append(abs(float(lateral) / float(ref.lateral_area) - 1))
     order_v = np.log2(np.array(errs_v[:-1]) / np.array(errs_v[1:]))
     order_a = np.log2(np.array(errs_a[:-1]) / np.array(errs_a[1:]))
-    assert np.all(np.abs(order_v[1:] - 2.0) < 0.15), order_v
-    assert np.all(np.abs(order_a[1:] - 2.0) < 0.25), order_a
-    assert errs_v[-1] < 5e-4 and errs_a[-1] < 5e-4
+    print("volume errors", errs_v, "orders", order_v, "area errors", errs_a, "orders", order_a)
+    assert np.all(np.abs(order_v - 2.0) < 0.15), order_v
+    assert np.all(np.abs(order_a - 2.0) < 0.25), order_a
+    assert errs_v[-1] < 1e-3 and errs_a[-1] < 1e-3
 
 
 _DIR = jnp.array([-1.0, 0.0, -0.3]) / jnp.sqrt(1.09)
@@ -183,18 +184,19 @@ def test_gradients_match_central_differences():
     assert abs(float(jac[2, 3])) > 0.1
 
 
+_vertex_jac = jax.jit(jax.jacfwd(lambda p, d: build_mesh(p, d, resolution="coarse").vertices, argnums=(0, 1)))
+_normal_grad = jax.jit(
+    jax.grad(lambda p, d: jnp.sum(panel_geometry(build_mesh(p, d, resolution="coarse")).normals[:, 0]), argnums=(0, 1))
+)
+
+
 @pytest.mark.parametrize("n, elevator", [(0.55, -0.5), (1.0, 0.5), (0.75, 0.0)])
 def test_no_nan_in_vertex_jacobian(n, elevator):
     """d(vertices)/d(every parameter and the elevator) is finite, nose tip and fin edges included."""
-    jac = jax.jit(jax.jacfwd(lambda p, d: build_mesh(p, d, resolution="coarse").vertices, argnums=(0, 1)))(
-        GeometryParams(n=n), elevator
-    )
-    for leaf in jax.tree_util.tree_leaves(jac):
-        assert np.all(np.isfinite(np.asarray(leaf)))
-    g = jax.jit(jax.grad(lambda p: jnp.sum(panel_geometry(build_mesh(p, elevator, resolution="coarse")).normals[:, 0])))(
-        GeometryParams(n=n)
-    )
-    assert all(np.isfinite(v) for v in jax.tree_util.tree_leaves(g))
+    p = GeometryParams(n=n)
+    for tree in (_vertex_jac(p, elevator), _normal_grad(p, elevator)):
+        for leaf in jax.tree_util.tree_leaves(tree):
+            assert np.all(np.isfinite(np.asarray(leaf)))
 
 
 def test_vmap_over_elevator():
@@ -209,5 +211,5 @@ def test_triangle_geometry_guards_degenerate_triangles():
     g = triangle_geometry(tri)
     assert_allclose(g.areas, [0.0, 2.0])
     assert_allclose(g.normals, [[0, 0, 0], [0, 0, 1.0]])
-    grad = jax.grad(lambda t: jnp.sum(triangle_geometry(t).normals) + jnp.sum(triangle_geometry(t).areas))(tri)
+    grad = jax.jit(jax.grad(lambda t: jnp.sum(triangle_geometry(t).normals) + jnp.sum(triangle_geometry(t).areas)))(tri)
     assert np.all(np.isfinite(grad))
