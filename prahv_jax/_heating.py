@@ -38,6 +38,12 @@ def _safe_sqrt(x: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
     return jnp.where(ok, jnp.sqrt(jnp.where(ok, x, 1.0)), 0.0)
 
 
+def _check_flight(altitude, speed) -> None:
+    """Host-side boundary check (skipped under a trace): finite altitude, finite speed >= 0."""
+    check_range("altitude", altitude, -np.inf, np.inf, unit="m")
+    check_range("speed", speed, 0.0, np.inf, unit="m/s")
+
+
 def heating_rate_from_density(
     density: Float[ArrayLike, "*batch"],
     speed: Float[ArrayLike, "*batch"],
@@ -88,6 +94,7 @@ def paper_heating_rate(
         >>> round(float(q) / 1e6, 2)   # [MW/m^2]
         5.67
     """
+    _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
     return heating_rate_from_density(atm(altitude).density, speed, coefficient=coefficient)
 
@@ -118,6 +125,8 @@ def sutton_graves_heating_rate(
         >>> round(float(q) / 1e6, 2)
         5.57
     """
+    check_positive("nose_radius", nose_radius, unit="m")
+    _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
     state = atm(altitude)
     v = jnp.asarray(speed)
