@@ -77,6 +77,15 @@ def test_sweep_panel_custom_ranges_and_fit_auto(capsys, tmp_path):
     assert r["conditions"] == 3 * 5 * 3 * 2 and r["triangles"] > 1000
     ds = load_database(db)
     assert_allclose(ds["mach"].values, [4.0, 8.0, 12.0], rtol=0)
+    # Acceptance: a sweep value at a grid point equals a direct `prahv aero` evaluation to 1e-9.
+    for m, a, d, h in ((8.0, -2.0, 10.0, 40.0), (12.0, 4.0, -10.0, 20.0)):
+        code, out, err = _run(capsys, "aero", "--mach", str(m), f"--alpha-deg={a}", f"--elevator-deg={d}",
+                              "--altitude-km", str(h), "--resolution", "coarse", "--json")
+        assert code == 0, err
+        direct = json.loads(out)
+        point = ds.sel(mach=m, alpha_deg=a, elevator_deg=d, altitude_km=h)
+        for k in ("CL", "CD", "Cm", "CN", "CA", "CA_base", "CD_friction"):
+            assert_allclose(point[k].values, direct[k], rtol=1e-9, atol=1e-15, err_msg=k)
     code, out, err = _run(capsys, "fit", "--database", str(db), "--basis", "auto", "--folds", "3", "--json")
     assert code == 0, err
     f = json.loads(out)
