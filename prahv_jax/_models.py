@@ -6,8 +6,8 @@
   ``coarse`` grid (`grid_by_name`), at the requested mesh resolution. The fitted coefficients are
   cached as JSON under the user cache folder (``$PRAHV_CACHE_DIR``, else
   ``$XDG_CACHE_HOME/prahv_jax``, else ``~/.cache/prahv_jax``), keyed by a hash of every input
-  (grid, geometry, mesh resolution, pressure model, x_cg, package version), so only the first
-  call pays for the sweep.
+  (grid, geometry, mesh resolution, pressure model, x_cg, basis, package version), so only the
+  first call pays for the mesh, the sweep and the fit. A cache hit builds no panel model.
 """
 
 from __future__ import annotations
@@ -178,16 +178,22 @@ def fitted_panel_model(
     from ._database import database_hash, grid_by_name, panel_chunk_evaluator, run_sweep
     from ._fit._least_squares import fit_database
 
-    model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
-    attrs = panel_attrs(model, resolution=resolution, pressure_model=pressure_model, x_cg=x_cg)
+    from . import __version__
+    from ._geometry._parameters import GeometryParams
+
     g = grid_by_name(grid)
-    key = f"fit-{basis}-{database_hash(g, attrs)}.json"
-    path = cache_dir() / key
+    inputs = {
+        "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
+        "x_cg": float(x_cg), "basis": basis, "prahv_jax_version": __version__,
+    }
+    path = cache_dir() / f"fit-{basis}-{database_hash(g, inputs)}.json"
     if use_cache and path.is_file():
         try:
             return _model_from_json(path.read_text())
         except (OSError, ValueError, KeyError, TypeError):
             pass  # a damaged cache entry is recomputed
+    model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
+    attrs = panel_attrs(model, resolution=resolution, pressure_model=pressure_model, x_cg=x_cg)
     ds = run_sweep(panel_chunk_evaluator(model), g, attrs=attrs, chunk_size=len(g.mach), progress=False)
     fitted = fit_database(ds, basis=basis, name=f"fit-{basis}")
     if use_cache:
