@@ -241,6 +241,11 @@ def _equilibrium_solve(vehicle, altitude, speed, flight, z0, iterations, search_
 
 
 @eqx.filter_jit
+def _speed_of_sound_jit(atmosphere, h):
+    return atmosphere(h).speed_of_sound
+
+
+@eqx.filter_jit
 def _equilibrium_batch(vehicle, altitude, speed, flight, z0, iterations, search_limit):
     def one(h, v):
         return _equilibrium_solve(vehicle, h, v, flight, z0, iterations, search_limit)
@@ -304,10 +309,10 @@ def equilibrium_trim(
         raise PrahvInputError(f"speed must be a finite positive number [m/s] (v > 0), got {speed!r}")
     check_range("altitude_km", h / units.KM, env.altitude[0] / units.KM, env.altitude[1] / units.KM, unit="km")
     h, v = np.broadcast_arrays(h, v)
-    mach = v / np.asarray(vehicle.atmosphere(jnp.asarray(h)).speed_of_sound)
+    mach = v / np.asarray(_speed_of_sound_jit(vehicle.atmosphere, jnp.asarray(h)))
     check_range("mach", mach, *env.mach)
     n = 3 if flight == "glide" else 2
-    d0 = float(trim_elevator(aero, float(np.mean(mach)), initial_alpha, float(np.mean(h))))
+    d0 = float(_trim_elevator_jit(aero, jnp.mean(jnp.asarray(mach)), jnp.asarray(float(initial_alpha)), jnp.mean(jnp.asarray(h)), jnp.asarray(0.0)))
     z0 = jnp.array([initial_alpha, d0, 0.0][:n])
     z, res = _equilibrium_batch(vehicle, jnp.asarray(h), jnp.asarray(v), flight, z0, iterations, 60.0 * units.DEG)
     if tolerance is None:

@@ -116,7 +116,7 @@ def test_vector_fields_jit_vmap_grad_finite():
     ys = jnp.stack([Y0, Y0.at[1].set(1500.0), Y0.at[0].set(60e3)])
     out = jax.jit(jax.vmap(lambda y: longitudinal_dynamics(y, U0, VEH)))(ys)
     assert out.shape == (3, 5) and bool(jnp.all(jnp.isfinite(out)))
-    jac = jax.jacfwd(lambda y: point_mass_dynamics(y, 3.0 * units.DEG, VEH))(Y0[:3])
+    jac = jax.jit(jax.jacfwd(lambda y: point_mass_dynamics(y, 3.0 * units.DEG, VEH)))(Y0[:3])
     assert bool(jnp.all(jnp.isfinite(jac)))
 
 

@@ -7,6 +7,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from prahv_jax import PrahvInputError, Vehicle, constants as c, longitudinal_dynamics, paper_model, units
 from prahv_jax._linearize import (
@@ -27,8 +29,11 @@ X0, U0 = operating_point(VEH, 30e3, 10.0, 1.0 * units.DEG)
 STEPS = np.array([1.0, 1e-2, 1e-6, 1e-6, 1e-6])  # h [m], v [m/s], gamma, alpha [rad], q [rad/s]
 
 
+_F = jax.jit(lambda x, u: longitudinal_dynamics(x, u, VEH))
+
+
 def _fd_jacobians(x0, u0, du=1e-6):
-    f = jax.jit(lambda x, u: longitudinal_dynamics(x, u, VEH))
+    f = _F
     a = np.zeros((5, 5))
     for j in range(5):
         e = np.zeros(5)
@@ -51,6 +56,22 @@ def _assert_column_close(ad, fd, rtol):
 def test_autodiff_matches_central_differences(point):
     h, mach, a_deg, g, q = point
     x0, u0 = operating_point(VEH, h, mach, a_deg * units.DEG, gamma=g, q=q)
+    lin = linearize(VEH, x0, u0)
+    a_fd, b_fd = _fd_jacobians(np.asarray(x0), float(u0))
+    _assert_column_close(lin.a, a_fd, 1e-6)
+    _assert_column_close(lin.b, b_fd, 1e-6)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    h=st.floats(5e3, 75e3),
+    mach=st.floats(3.0, 19.0),
+    a_deg=st.floats(-6.0, 6.0),
+    gamma=st.floats(-0.5, 0.5),
+    q=st.floats(-0.05, 0.05),
+)
+def test_autodiff_matches_central_differences_random_conditions(h, mach, a_deg, gamma, q):
+    x0, u0 = operating_point(VEH, h, mach, a_deg * units.DEG, gamma=gamma, q=q)
     lin = linearize(VEH, x0, u0)
     a_fd, b_fd = _fd_jacobians(np.asarray(x0), float(u0))
     _assert_column_close(lin.a, a_fd, 1e-6)

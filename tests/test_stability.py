@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -16,12 +17,17 @@ AERO = paper_model()
 
 def test_static_stability_matches_fd_and_analytic():
     alpha = jnp.linspace(-10.0, 10.0, 9) * units.DEG
-    for mach, h in [(5.0, 20e3), (10.0, 30e3), (15.0, 45e3)]:
+    eps = 1e-6
+
+    @jax.jit
+    def both(mach, h):
         s = static_stability(AERO, mach, alpha, h)
         d = trim_elevator(AERO, mach, alpha, h)
-        eps = 1e-6
         cp, cm_ = AERO.coefficients(mach, alpha + eps, d, h), AERO.coefficients(mach, alpha - eps, d, h)
-        fd = (cp.Cm - cm_.Cm) / (cp.CL - cm_.CL)
+        return s, d, (cp.Cm - cm_.Cm) / (cp.CL - cm_.CL)
+
+    for mach, h in [(5.0, 20e3), (10.0, 30e3), (15.0, 45e3)]:
+        s, d, fd = both(mach, h)
         assert_allclose(s, fd, rtol=1e-7)
         dd = d / units.DEG
         a, c = AERO.coef_cl, AERO.coef_cm

@@ -44,12 +44,13 @@ def test_trim_derivatives_implicit_match_central_fd(arg):
     x = [10.0, 1.0 * units.DEG, 30e3]
     steps = [1e-3, 1e-6, 1.0]
 
+    @jax.jit
     def f(val):
         xs = list(x)
         xs[arg] = val
         return trim_elevator(AERO, *xs)
 
-    g = float(jax.grad(f)(x[arg]))
+    g = float(jax.jit(jax.grad(f))(x[arg]))
     fd = central_difference(f, x[arg], steps[arg])
     assert np.isfinite(g)
     assert_allclose(g, fd, rtol=1e-6)
@@ -57,8 +58,8 @@ def test_trim_derivatives_implicit_match_central_fd(arg):
 
 def test_trim_gradient_batched_and_analytic_alpha_slope():
     alpha = jnp.linspace(-3, 3, 7) * units.DEG
-    g = jax.vmap(jax.grad(lambda a: trim_elevator(AERO, 10.0, a, 30e3)))(alpha)
-    d = trim_elevator(AERO, 10.0, alpha, 30e3)
+    g = jax.jit(jax.vmap(jax.grad(lambda a: trim_elevator(AERO, 10.0, a, 30e3))))(alpha)
+    d = jax.jit(lambda a: trim_elevator(AERO, 10.0, a, 30e3))(alpha)
     c = AERO.coef_cm
     dd = d / units.DEG
     # IFT by hand on Eq. 8: d delta / d alpha = -(c2 + c6 delta) / (3 c3 delta^2 + 2 c4 delta + c5 + c6 alpha)
@@ -83,8 +84,9 @@ def test_equilibrium_trim_is_an_equilibrium(flight):
     veh = Vehicle(aero=AERO, mass=900.0, inertia=1e7)
     eq = equilibrium_trim(veh, jnp.array([30e3, 35e3]), jnp.array([3017.0, 2500.0]), flight=flight)
     assert eq.state.shape == (2, 5)
+    rates_all = jax.jit(jax.vmap(lambda y, u: longitudinal_dynamics(y, u, veh)))(eq.state, eq.elevator)
     for k in range(2):
-        rates = longitudinal_dynamics(eq.state[k], eq.elevator[k], veh)
+        rates = rates_all[k]
         assert_allclose(rates[2:], 0.0, atol=1e-12)  # gamma_dot, alpha_dot, q_dot
         if flight == "glide":
             assert_allclose(rates[1], 0.0, atol=1e-10)
@@ -97,10 +99,11 @@ def test_equilibrium_trim_implicit_derivative_matches_fd():
     veh = Vehicle(aero=AERO, mass=900.0, inertia=1e7)
     z0 = jnp.array([2.0 * units.DEG, 8.0 * units.DEG, 0.0])
 
+    @jax.jit
     def alpha_of_speed(v):
         return _equilibrium_solve(veh, 30e3, v, "glide", z0, 30, 60.0 * units.DEG)[0][0]
 
-    g = float(jax.grad(alpha_of_speed)(3017.0))
+    g = float(jax.jit(jax.grad(alpha_of_speed))(3017.0))
     assert_allclose(g, central_difference(alpha_of_speed, 3017.0, 0.5), rtol=1e-6)
 
 
