@@ -35,21 +35,44 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def largest_cross_section(mesh) -> float:
-    """Largest cross-section area [m^2] of a closed mesh normal to x (trimesh slices at 400 stations)."""
+def cross_section_area(triangles, x0: float) -> float:
+    """Area [m^2] of the section of a closed, outward-wound triangle mesh by the plane x = x0.
+
+    Each triangle crossing the plane contributes one segment of the section's boundary, oriented
+    by the outward normal (direction n x e_x); the shoelace sum over the segments gives the net
+    enclosed area (holes and several shells included).
+    """
     import numpy as np
 
-    from .._geometry._io import to_trimesh
+    t = np.asarray(triangles, float)
+    d = t[:, :, 0] - x0
+    pts = []
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        cross = (d[:, i] < 0) != (d[:, j] < 0)
+        w = np.where(cross, d[:, i] / np.where(cross, d[:, i] - d[:, j], 1.0), np.nan)
+        pts.append(t[:, i] + w[:, None] * (t[:, j] - t[:, i]))
+    pts = np.stack(pts, 1)  # (tri, 3 edges, 3), NaN where the edge does not cross
+    ok = np.sum(np.isfinite(pts[:, :, 0]), axis=1) == 2
+    if not np.any(ok):
+        return 0.0
+    seg = pts[ok][np.isfinite(pts[ok][:, :, 0])].reshape(-1, 2, 3)
+    tri = t[ok]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    direction = np.stack([np.zeros(len(n)), n[:, 2], -n[:, 1]], -1)  # n x e_x
+    flip = np.einsum("ij,ij->i", seg[:, 1] - seg[:, 0], direction) < 0
+    seg[flip] = seg[flip][:, ::-1]
+    p, q = seg[:, 0], seg[:, 1]
+    return float(abs(0.5 * np.sum(p[:, 1] * q[:, 2] - p[:, 2] * q[:, 1])))
 
-    tm = to_trimesh(mesh)
-    x0, x1 = float(tm.bounds[0][0]), float(tm.bounds[1][0])
-    heights = np.linspace(x0, x1, 402)[1:-1]
-    sections = tm.section_multiplane(plane_origin=[0.0, 0.0, 0.0], plane_normal=[1.0, 0.0, 0.0], heights=heights)
-    areas = [float(s.area) for s in sections if s is not None]
-    if not areas or max(areas) <= 0.0:
-        v = np.asarray(mesh.vertices)
-        return float(np.pi * np.max(v[:, 1] ** 2 + v[:, 2] ** 2))
-    return max(areas)
+
+def largest_cross_section(mesh, *, n_stations: int = 400) -> float:
+    """Largest cross-section area [m^2] of a closed mesh normal to x (sections at n stations)."""
+    import numpy as np
+
+    t = np.asarray(mesh.vertices)[mesh.faces]
+    x0, x1 = float(t[:, :, 0].min()), float(t[:, :, 0].max())
+    xs = x0 + (x1 - x0) * (np.arange(n_stations) + 0.5 + 1e-7 * np.pi) / n_stations
+    return max(cross_section_area(t, x) for x in xs)
 
 
 def run(args) -> dict:
