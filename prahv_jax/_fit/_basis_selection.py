@@ -102,6 +102,26 @@ def _cv_rms(idx: list[int], grams, xty, yty, counts) -> float:
     return float(np.sqrt(max(sse, 0.0) / counts.sum()))
 
 
+def _cv_rms_batch(idx: np.ndarray, grams, xty, yty, counts) -> np.ndarray:
+    """`_cv_rms` for many subsets at once: idx (n_subsets, k) -> CV RMS (n_subsets,)."""
+    g_all, b_all = grams.sum(0), xty.sum(0)
+    rows, cols = idx[:, :, None], idx[:, None, :]
+    sse = np.zeros(idx.shape[0])
+    ok = np.ones(idx.shape[0], dtype=bool)
+    for f in range(len(counts)):
+        g_tr = (g_all - grams[f])[rows, cols]
+        r_tr = (b_all - xty[f])[idx]
+        try:
+            beta = np.linalg.solve(g_tr, r_tr[..., None])[..., 0]
+        except np.linalg.LinAlgError:  # a singular subset somewhere: fall back one by one
+            return np.array([_cv_rms(list(i), grams, xty, yty, counts) for i in idx])
+        ok &= np.all(np.isfinite(beta), axis=1)
+        g_v = grams[f][rows, cols]
+        sse += yty[f] - 2.0 * np.einsum("sk,sk->s", beta, xty[f][idx]) + np.einsum("sk,skl,sl->s", beta, g_v, beta)
+    out = np.sqrt(np.maximum(sse, 0.0) / counts.sum())
+    return np.where(ok, out, np.inf)
+
+
 def cross_validated_rms(basis: Basis, inputs: np.ndarray, y: np.ndarray, *, folds: int = 5, seed: int = 0) -> float:
     """k-fold cross-validated RMS prediction error of a basis [-].
 
@@ -180,18 +200,20 @@ def select_basis(
     chosen = [cands.index(CONSTANT)]
     history = [_cv_rms(chosen, *stats)]
     while len(chosen) < min(max_terms, len(cands)) and history[-1] > floor:
-        scores = [
-            (_cv_rms(chosen + [i], *stats), i) for i in range(len(cands)) if i not in chosen
-        ]
-        best, i_best = min(scores)
+        rest = np.array([i for i in range(len(cands)) if i not in chosen])
+        subsets = np.concatenate([np.tile(chosen, (len(rest), 1)), rest[:, None]], axis=1)
+        scores = _cv_rms_batch(subsets, *stats)
+        best, i_best = float(np.min(scores)), int(rest[np.argmin(scores)])
         if not np.isfinite(best) or best > history[-1] * (1.0 - min_improvement):
             break
         chosen.append(i_best)
         history.append(best)
     # Backward pass: drop terms a later addition made redundant (no worse CV error without them).
     while len(chosen) > 1:
-        trials = [(_cv_rms([j for j in chosen if j != i], *stats), i) for i in chosen if cands[i] != CONSTANT]
-        best, i_drop = min(trials)
+        drop = [i for i in chosen if cands[i] != CONSTANT]
+        subsets = np.array([[j for j in chosen if j != i] for i in drop])
+        scores = _cv_rms_batch(subsets, *stats)
+        best, i_drop = float(np.min(scores)), drop[int(np.argmin(scores))]
         if best > max(history[-1], floor):
             break
         chosen.remove(i_drop)
