@@ -51,6 +51,7 @@ def run(args) -> dict:
         if not str(args.out).lower().endswith(MESH_SUFFIXES):
             raise PrahvInputError(f"--out must name a .stl or .obj file, got {args.out!r}")
         check_overwrite(args.out, force=args.force)
+        check_overwrite(str(args.out) + ".json", force=args.force)
     if args.plot is not None:
         if not str(args.plot).lower().endswith(".png"):
             raise PrahvInputError(f"--plot must name a .png file, got {args.plot!r}")
@@ -93,7 +94,14 @@ def run(args) -> dict:
         "finite": bool(np.all(np.isfinite(np.asarray(mesh.vertices)))),
     }
     if args.out is not None:
-        out["out"] = str(save_mesh(mesh, args.out, force=args.force))
+        metadata = {
+            "command": "prahv mesh",
+            "inputs": {"exponent": n, "resolution": args.resolution, "elevator_deg": args.elevator_deg},
+            "geometry": {k: getattr(params, k) for k in params.__dataclass_fields__},
+            "units": "m (body frame: nose at x = 0, x toward the base)",
+        }
+        out["out"] = str(save_mesh(mesh, args.out, force=args.force, metadata=metadata))
+        out["metadata"] = str(args.out) + ".json"
     if args.plot is not None:
         from ..plotting._mesh import plot_mesh
 

@@ -53,13 +53,17 @@ def to_trimesh(mesh: Mesh):
     )
 
 
-def save_mesh(mesh: Mesh, path: str | os.PathLike, *, force: bool = False) -> Path:
+def save_mesh(mesh: Mesh, path: str | os.PathLike, *, force: bool = False, metadata: dict | None = None) -> Path:
     """Write `mesh` to an STL (binary) or OBJ file, chosen by the suffix, atomically.
+
+    The STL header (or a first OBJ comment line) names the prahv_jax version; with `metadata`
+    a sidecar ``<path>.json`` records it too (inputs and settings that produced the mesh).
 
     Args:
         mesh: the mesh [m].
         path: output file, ending in .stl or .obj.
         force: overwrite an existing file.
+        metadata: JSON-serialisable provenance written to ``<path>.json`` (None: no sidecar).
 
     Returns:
         The path written.
@@ -77,9 +81,25 @@ def save_mesh(mesh: Mesh, path: str | os.PathLike, *, force: bool = False) -> Pa
     if suffix not in MESH_SUFFIXES:
         raise PrahvInputError(f"cannot write {p}: unknown mesh suffix {p.suffix!r} (valid: {', '.join(MESH_SUFFIXES)})")
     check_overwrite(p, force=force)
+    sidecar = p.with_name(p.name + ".json")
+    if metadata is not None:
+        check_overwrite(sidecar, force=force)
+    from .. import __version__
+
+    stamp = f"prahv_jax {__version__} PRAHV mesh, {len(mesh.faces)} triangles"
     data = to_trimesh(mesh).export(file_type=suffix[1:])
     if isinstance(data, str):
         data = data.encode("utf-8")
+    if suffix == ".stl":  # binary STL: 80-byte free-text header (must not start with "solid")
+        data = stamp.encode("ascii")[:80].ljust(80, b" ") + data[80:]
+    else:
+        data = f"# {stamp}\n".encode("ascii") + data
+    if metadata is not None:
+        import json
+
+        record = {"prahv_jax_version": __version__, "file": p.name, "triangles": int(len(mesh.faces)),
+                  "vertices": int(len(mesh.vertices)), **metadata}
+        atomic_write_bytes(sidecar, json.dumps(record, indent=1, sort_keys=True, default=float).encode("utf-8"))
     return atomic_write_bytes(p, data)
 
 
