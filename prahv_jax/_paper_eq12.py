@@ -151,28 +151,34 @@ def _rel(model: float, paper: float):
 _UNIT_ROW = ("m/s", "m/s^2", "rad/s", "rad/s", "rad/s^2")
 _UNIT_COL = ("m", "m/s", "rad", "deg", "rad/s")
 
+# Explanations; the numbers in braces are filled from the computation, never pasted.
 _EXPLAIN_A = {
-    (1, 0): "paper's H term of CD read per metre (b7 = 3.66e-5 /m) and density not differentiated in h",
-    (1, 1): "H in metres makes CD = 1.16 instead of 0.058 (b7 * 30000 m), so 2D/(m v) is 20x larger",
-    (2, 0): "paper holds density fixed in h; the exact dL/dh = qbar S CL / rho drho/dh is not zero",
-    (3, 0): "paper holds density fixed in h (mirror of A[2,0])",
-    (4, 0): "paper: only the fit's H term, read per metre (qbar S L c7 / I with c7 = 5.27e-9 /m); exact: "
-    "speed-of-sound change of Mach at fixed v, with H per km",
+    (0, 2): "v = Mach 10 x US76 speed of sound at 30 km = {v:.2f} m/s",
+    (1, 0): "the paper's h column holds only the fit's explicit H term of CD, read per metre "
+    "(-qbar S b7 / m with b7 = {b7_m:.3g} per m) and no density gradient",
+    (1, 1): "H in metres makes CD = {cd_m:.3g} instead of {cd_km:.3g} (b7 x 30000 m), so the drag damping 2D/(m v) "
+    "is {cd_ratio:.0f}x larger",
+    (2, 0): "the paper holds density fixed in h; the exact dL/dh = qbar S CL (d rho/dh)/rho is not zero",
+    (3, 0): "the paper holds density fixed in h (mirror of A[2,0])",
+    (4, 0): "the paper keeps only the fit's H term read per metre (qbar S L c7 / I, c7 = {c7_m:.3g} per m); "
+    "exact: Cm = 0 at trim, so only the change of Mach with the speed of sound at fixed v remains",
 }
 _EXPLAIN_B = {
-    1: "sign: dCD/d delta > 0 so more elevator must slow the vehicle; paper prints +0.1111",
-    2: "missing 1/v: the paper's value is qbar S dCL/d delta / m (x v = 3017 m/s)",
+    1: "sign: dCD/d delta > 0, so more elevator must slow the vehicle (exact {b1:.4g}); the paper prints {b1_paper:+.4g}",
+    2: "missing 1/v: the paper's value is qbar S dCL/d delta / m, the exact one also divides by v = {v:.1f} m/s",
     3: "missing 1/v (mirror of B[2])",
 }
-
-
 _EXPLAIN_POLE = {
     "phugoid": "phugoid: set by the h column (A[1,0], A[2,0]) and the speed damping A[1,1], which differ; "
-    "exact: stable pair -0.0014 +- 0.0196i",
-    "speed": "speed mode: the paper's -0.0268 comes from its A[1,1] = -0.0212 (H in metres in CD); "
-    "with the exact A[1,1] = -6.4e-4 the speed mode is near neutral (+0.0020)",
+    "exact: {ph_re:.2g} +- {ph_im:.3g}i",
+    "speed": "speed mode: the paper's value follows from its A[1,1] = {a11_paper:.4g} (H in metres in CD); "
+    "with the exact A[1,1] = {a11:.3g} the speed mode is {speed:+.3g}",
     "short_period": "short period (real pair, statically unstable): follows A[3,3], A[4,3]",
 }
+_TRIM_TEXT = (
+    "the printed {trim_paper:g} deg needs H in metres in Eq. 9 ({trim_m:.5f} deg); with H in km, as the text says, "
+    "the trim is {trim_km:.4f} deg ({trim_rel:+.2%})"
+)
 
 
 def _resolve_model(name: str):
@@ -193,8 +199,9 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
     (project - paper) / |paper| (None where the paper prints 0), ``agrees`` (within `rtol`, or
     |project| <= 1e-9 of the column's scale where the paper prints 0), and for the paper model
     ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed);
-    ``explanation`` for every row. Poles are matched to the printed ones by nearest assignment and carry the
-    ``mode`` from participation factors.
+    ``explanation`` for every row (numbers in it are computed, not pasted). Poles are matched to
+    the printed ones within the same mode family (participation factors), then by nearest
+    assignment, and carry ``mode`` and ``paper_mode``.
 
     Args:
         model: ``"paper"`` (Eq. 9), ``"fit"`` or ``"panel"`` (through
@@ -220,6 +227,7 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
     rec, rec_trim = paper_reading_linearization(vehicle) if is_paper else (None, None)
     pa = np.array(c.PAPER_EQ12_A)
     pb = np.array(c.PAPER_EQ12_B)
+    vals = _explanation_values(vehicle, lin, rec, trim_deg, rec_trim, pa, pb) if is_paper else {}
     col_scale = np.maximum(np.abs(pa).max(axis=0), 1e-300)
     rows: list[dict] = []
 
@@ -237,28 +245,20 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
         if is_paper:
             row["paper_reading"] = reading
             row["reading_agrees"] = None if reading is None else bool(_agrees(reading, paper, scale, rtol))
-            row["explanation"] = "agrees" if ok else explanation
+            row["explanation"] = "agrees" if ok else explanation.format(**vals)
         else:
-            row["explanation"] = "agrees" if ok else (
-                f"{other}; paper side: {explanation}" if not explanation.startswith("differs") else other
-            )
+            row["explanation"] = "agrees" if ok else f"{other} (the paper-side reading is in the paper model's rows)"
         rows.append(row)
 
-    trim_text = (
-        "the printed 7.5972 deg needs H in metres in Eq. 9 (7.59721 deg); with H in km, as the text says, "
-        "the trim is 7.5834 deg (0.18% lower, inside the 2% threshold but not the printed digits)"
-    )
-    add("trim_elevator_deg", "deg", c.PAPER_STABILITY_TRIM_ELEVATOR_DEG, trim_deg, 1.0, rec_trim, trim_text)
+    add("trim_elevator_deg", "deg", c.PAPER_STABILITY_TRIM_ELEVATOR_DEG, trim_deg, 1.0, rec_trim, _TRIM_TEXT)
     if is_paper:
-        rows[-1]["explanation"] = trim_text
+        rows[-1]["explanation"] = _TRIM_TEXT.format(**vals)
     a, b = np.asarray(lin.a), np.asarray(lin.b)[:, 0]
     ra = None if rec is None else np.asarray(rec.a)
     rb = None if rec is None else np.asarray(rec.b)[:, 0]
     for i in range(5):
         for j in range(5):
             expl = _EXPLAIN_A.get((i, j), "differs; see rel_diff")
-            if (i, j) == (0, 2):
-                expl = "v: US76 speed of sound 301.709 m/s gives 3017.09 m/s"
             add(f"A[{i},{j}]", f"{_UNIT_ROW[i]} per {_UNIT_COL[j]}", float(pa[i, j]), float(a[i, j]), float(col_scale[j]),
                 None if ra is None else float(ra[i, j]), expl)
     b_scale = float(np.abs(pb).max())
@@ -306,11 +306,48 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
             if is_paper:
                 row["paper_reading"] = rec_v
                 row["reading_agrees"] = None if rec_v is None else bool(_agrees(rec_v, paper_v, scale, rtol))
-                row["explanation"] = "agrees" if row["agrees"] else _EXPLAIN_POLE.get(printed_kinds[k], "follows from the A entries that differ")
+                row["explanation"] = "agrees" if row["agrees"] else _EXPLAIN_POLE.get(
+                    printed_kinds[k], "follows from the A entries that differ"
+                ).format(**vals)
             else:
-                row["explanation"] = "agrees" if row["agrees"] else f"{other} (and the paper's own A differs, see the paper model)"
+                row["explanation"] = "agrees" if row["agrees"] else f"{other} (the paper-side reading is in the paper model's rows)"
             rows.append(row)
     return rows
+
+
+def _explanation_values(vehicle, lin, rec, trim_deg, rec_trim, pa, pb) -> dict:
+    """Computed numbers quoted by the explanations (paper model only)."""
+    aero = vehicle.aero
+    x0 = np.asarray(lin.x0)
+    d_deg = float(np.asarray(lin.u0)[0])
+    args = (c.PAPER_EQ12_MACH, c.PAPER_EQ12_ALPHA_DEG, d_deg, c.PAPER_EQ12_ALTITUDE_M / units.KM)
+    cd_km = float(aero.coefficients_deg(*args).CD)
+    cd_m = float(altitude_in_metres(aero).coefficients_deg(*args[:3], c.PAPER_EQ12_ALTITUDE_M / units.KM).CD)
+    h_idx = lambda basis: [k for k, m in enumerate(basis) if m == _H_TERM]  # noqa: E731
+    b7 = float(np.asarray(aero.coef_cd)[h_idx(aero.basis_cd)].sum())  # as printed, applied per metre
+    c7 = float(np.asarray(aero.coef_cm)[h_idx(aero.basis_cm)].sum())
+    modes = identify_modes(lin)
+    ph = next((m.eigenvalue for m in modes if m.kind == "phugoid"), 0j)
+    sp = next((m.eigenvalue.real for m in modes if m.kind in ("speed", "height")), float("nan"))
+    return {
+        "v": float(x0[1]),
+        "cd_km": cd_km,
+        "cd_m": cd_m,
+        "cd_ratio": cd_m / cd_km,
+        "b7_m": b7,
+        "c7_m": c7,
+        "b1": float(np.asarray(lin.b)[1, 0]),
+        "b1_paper": float(pb[1]),
+        "a11": float(np.asarray(lin.a)[1, 1]),
+        "a11_paper": float(pa[1, 1]),
+        "speed": sp,
+        "ph_re": ph.real,
+        "ph_im": abs(ph.imag),
+        "trim_paper": c.PAPER_STABILITY_TRIM_ELEVATOR_DEG,
+        "trim_m": rec_trim,
+        "trim_km": trim_deg,
+        "trim_rel": (trim_deg - c.PAPER_STABILITY_TRIM_ELEVATOR_DEG) / c.PAPER_STABILITY_TRIM_ELEVATOR_DEG,
+    }
 
 
 def _nearest_kind(modes, p: complex) -> str:
