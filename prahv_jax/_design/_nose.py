@@ -141,7 +141,9 @@ def minimum_drag_exponent(
         tolerance: stop when |dCD/dn| < tolerance [-].
         curve_points: exponents sampled for the CD(n) curve (0 for none).
         fd_step: central-difference step for the gradient check [-].
-        quick: small settings (coarsest test mesh, 7 curve points) for reports and tests.
+        quick: small settings (coarse mesh, 7 curve points) for reports and tests. (The coarsest test
+            mesh is not used here: with 16 rings CD(n) wiggles by ~1 drag count, more than the
+            depth of the optimum.)
 
     Returns:
         dict with ``exponent``, ``cd``, ``iterations``, ``converged``, ``gradient`` (at the optimum),
@@ -157,15 +159,13 @@ def minimum_drag_exponent(
         >>> 0.55 < r["exponent"] < 1.0                                  # doctest: +SKIP
         True
     """
-    from ._gradients import TEST_RESOLUTION
-
     check_range("mach", mach, *c.AERO_MACH_RANGE)
     check_range("altitude_km", altitude_km, 0.0, c.US76_MAX_GEOMETRIC_ALTITUDE_M / units.KM, unit="km")
     check_range("initial", initial, c.NOSE_EXPONENT_MIN, c.NOSE_EXPONENT_MAX)
     check_range("max_iterations", max_iterations, 1, 1000)
     pm = pressure_model_from_name(cp_model)
     if quick:
-        resolution, curve_points = TEST_RESOLUTION, min(curve_points, 7)
+        resolution, curve_points = "coarse", min(curve_points, 7)
     res = resolution_preset(resolution)
     m_, h_ = jnp.asarray(mach, float), jnp.asarray(altitude_km * units.KM, float)
     lo, hi = c.NOSE_EXPONENT_MIN, c.NOSE_EXPONENT_MAX
@@ -206,7 +206,7 @@ def minimum_drag_exponent(
     comps = np.asarray(_components_jit(jnp.asarray(n, float), m_, h_, pm, res))
     curve = []
     if curve_points:
-        for nn in np.linspace(lo, hi, int(curve_points)):
+        for nn in np.sort(np.clip(np.append(np.linspace(lo, hi, int(curve_points)), [n - 0.02, n + 0.02]), lo, hi)):
             curve.append({"exponent": float(nn), "cd": cd_of(nn)})
     return {
         "study": "nose-exponent",
@@ -245,6 +245,15 @@ def compare_pressure_models(*, cp_models: tuple[str, ...] = ("dahlem-buck", "mod
         >>> compare_pressure_models(quick=True)["explanation"]  # doctest: +SKIP
     """
     studies = {m: minimum_drag_exponent(cp_model=m, **kwargs) for m in cp_models}
+    return {"studies": studies, "explanation": explain_nose_studies(studies)}
+
+
+def explain_nose_studies(studies: dict) -> str:
+    """Text comparing the optima of several `minimum_drag_exponent` results with the literature.
+
+    Example:
+        >>> explain_nose_studies({"dahlem-buck": r})  # doctest: +SKIP
+    """
     parts = [f"{m}: n* = {r['exponent']:.3f} (CD {r['cd']:.5f}, wave {r['components']['cd_wave']:.5f})"
              for m, r in studies.items()]
     ns = [r["exponent"] for r in studies.values()]
@@ -264,4 +273,4 @@ def compare_pressure_models(*, cp_models: tuple[str, ...] = ("dahlem-buck", "mod
         f"CD(0.69) exceeds the optimum by at most {100 * flat:.2f} % (Mach {any_r['mach']:g}, "
         f"{any_r['altitude_km']:g} km), which is why the exact gradient is needed to locate it."
     )
-    return {"studies": studies, "explanation": text}
+    return text
