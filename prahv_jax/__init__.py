@@ -142,6 +142,23 @@ from ._paper_eq12 import FrozenAtmosphere as FrozenAtmosphere
 
 # --- trajectory ---------------------------------------------------------------------------
 # (trajectory section)
+from ._trajectory._problem import Boundary as Boundary
+from ._trajectory._problem import GlideProblem as GlideProblem
+from ._trajectory._problem import glide_problem as glide_problem
+from ._trajectory._problem import parse_case as parse_case
+from ._trajectory._problem import TABLE3_CASES as TABLE3_CASES
+from ._trajectory._transcription import Transcription as Transcription
+from ._trajectory._solver import interior_point as interior_point
+from ._trajectory._solver import autodiff_derivatives as autodiff_derivatives
+from ._trajectory._solver import SolverOptions as SolverOptions
+from ._trajectory._solver import NLPResult as NLPResult
+from ._trajectory._verification import resimulate as resimulate
+from ._trajectory._verification import Resimulation as Resimulation
+from ._trajectory._glide import solve_glide as solve_glide
+from ._trajectory._glide import GlideSolution as GlideSolution
+from ._trajectory._glide import solution_summary as solution_summary
+from ._trajectory._glide import table3_results as table3_results
+from ._trajectory._io import save_trajectory as save_trajectory
 
 # --- design -------------------------------------------------------------------------------
 # (design section)

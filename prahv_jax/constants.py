@@ -172,3 +172,9 @@ PAPER_TABLE1_METRES: dict[str, float] = {"L1": 0.8856, "L2": 3.5712, "L3": 7.2, 
 PAPER_FIG4_CONDITIONS: dict[str, tuple[float, ...]] = {"mach": (10.0, 12.0), "elevator_deg": (0.0, 5.0, 10.0), "altitude_km": (30.0,)}
 """Conditions of the paper's Fig. 4 CFD check: Mach 10 and 12, elevator 0/5/10 deg, 30 km,
 alpha 0..8 deg (paper text below Eq. 7)."""
+
+# --- Glide optimisation (paper Eq. 13 and the text under Table 3; SPEC section 6) ------------
+PAPER_GLIDE_ALPHA_LIMIT_DEG: float = 10.0
+"""|alpha| bound of the glide problem [deg] (paper: alpha = -10 ~ 10 deg)."""
+PAPER_GLIDE_MACH_MAX: float = 10.0
+"""Upper speed bound as local Mach number [-] (paper: v = v_f ~ 10 Mach)."""

@@ -174,3 +174,68 @@ def solution_summary(sol: GlideSolution) -> dict:
         "compile_seconds": sol.compile_seconds,
         "solve_seconds": sol.solve_seconds,
     }
+
+
+def table3_results(
+    aero=None,
+    *,
+    elevator_limits_deg: tuple[float | None, ...] = (None, 20.0),
+    cases: tuple[tuple[str, float | None], ...] | None = None,
+    n_segments: int = 10,
+    intervals_per_segment: int = 4,
+    steps_per_interval: int = 4,
+    objective: str = "path",
+    progress: bool = False,
+) -> list[dict]:
+    """Solve every Table 3 case (and the heating-constrained B(50,10-5,3)) with and without an elevator limit.
+
+    Args:
+        aero: aero model (default the paper's Eq. 9 model).
+        elevator_limits_deg: elevator limits [deg] to run each case with (None = no limit, as the paper).
+        cases: ``(case name, Q_max [W/m^2] or None)`` pairs; default the four Table 3 cases and
+            B(50,10-5,3) with Q_max = 2.8e6 W/m^2.
+        n_segments, intervals_per_segment, steps_per_interval: transcription sizes.
+        objective: ``"path"`` or ``"range"``.
+        progress: show a tqdm bar on stderr.
+
+    Returns:
+        One plain dict per run: case, q_max_w_m2, elevator_limit_deg, converged, final_time_s,
+        path_length_m, range_m, peak_heating_w_m2, peak_elevator_deg, max_constraint_violation,
+        resim_altitude_error, resim_speed_error, iterations, compile_seconds, solve_seconds.
+
+    Example:
+        >>> rows = table3_results(elevator_limits_deg=(None,))  # doctest: +SKIP
+    """
+    from .. import constants as c
+    from .._fit._paper import paper_model
+    from ._problem import TABLE3_CASES, glide_problem
+
+    aero = aero if aero is not None else paper_model()
+    if cases is None:
+        cases = tuple((name, None) for name in TABLE3_CASES) + (("B(50,10-5,3)", c.PAPER_GLIDE_QMAX_W_M2),)
+    runs = [(name, q, lim) for lim in elevator_limits_deg for name, q in cases]
+    rows = []
+    it = runs
+    if progress:
+        import sys
+
+        from tqdm import tqdm
+
+        it = tqdm(runs, desc="Table 3 glides", file=sys.stderr)
+    for name, q, lim in it:
+        prob = glide_problem(aero, name, q_max_w_m2=q, elevator_limit_deg=lim, objective=objective)
+        sol = solve_glide(prob, n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
+        s = solution_summary(sol)
+        rows.append(
+            {
+                "case": name,
+                "q_max_w_m2": q,
+                "elevator_limit_deg": lim,
+                **{k: s[k] for k in (
+                    "converged", "final_time_s", "path_length_m", "range_m", "peak_heating_w_m2", "peak_elevator_deg",
+                    "max_constraint_violation", "resim_altitude_error", "resim_speed_error", "iterations",
+                    "compile_seconds", "solve_seconds",
+                )},
+            }
+        )
+    return rows

@@ -20,7 +20,6 @@ Case names ``B(h0,M0-hf,Mf)``: h in km, speeds in Mach at that altitude's speed 
 
 from __future__ import annotations
 
-import math
 import re
 
 import equinox as eqx
@@ -148,9 +147,9 @@ class GlideProblem(eqx.Module):
     vehicle: Vehicle
     boundary: Boundary
     objective: str = eqx.field(static=True, default="path")
-    alpha_limit: float = eqx.field(static=True, default=10.0 * units.DEG)
+    alpha_limit: float = eqx.field(static=True, default=c.PAPER_GLIDE_ALPHA_LIMIT_DEG * units.DEG)
     ceiling: float = eqx.field(static=True, default=c.PAPER_GLIDE_CEILING_M)
-    mach_max: float = eqx.field(static=True, default=10.0)
+    mach_max: float = eqx.field(static=True, default=c.PAPER_GLIDE_MACH_MAX)
     q_max: float | None = eqx.field(static=True, default=None)
     elevator_limit: float | None = eqx.field(static=True, default=None)
     heating_coefficient: float = eqx.field(static=True, default=c.PAPER_HEATING_COEFF_SI)
@@ -209,7 +208,3 @@ def glide_problem(
         q_max=None if q_max_w_m2 is None else float(q_max_w_m2),
         elevator_limit=None if elevator_limit_deg is None else float(elevator_limit_deg) * units.DEG,
     )
-
-
-def _is_finite(x: float) -> bool:
-    return math.isfinite(float(x))

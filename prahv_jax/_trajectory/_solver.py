@@ -338,3 +338,44 @@ def interior_point(
         z=st.z, lam=st.lam, mu=st.mu, s=st.s, converged=converged, iterations=st.iteration, objective=f,
         violation=viol, dual_error=dual, complementarity=comp0, failed=st.failed,
     )
+
+
+def autodiff_derivatives(objective: Callable, equalities: Callable, inequalities: Callable):
+    """``(values, derivatives)`` for `interior_point` from three functions of z, by JAX autodiff.
+
+    The Lagrangian Hessian is ``jax.hessian`` of ``f + lam.c + mu.g`` (dense; fine for small
+    problems; reverse-over-forward-free, so any function JAX can differentiate twice works).
+
+    Args:
+        objective: ``z -> f`` (scalar).
+        equalities: ``z -> c`` (vector, may be empty).
+        inequalities: ``z -> g`` (vector, ``g <= 0`` feasible).
+
+    Returns:
+        ``(values, derivatives)`` callables.
+
+    Example:
+        >>> vals, ders = autodiff_derivatives(lambda z: z @ z, lambda z: z[:1] - 1.0, lambda z: -z)
+        >>> r = interior_point(vals, ders, jnp.ones(2), n_eq=1, n_ineq=2)
+        >>> bool(r.converged)
+        True
+    """
+
+    def values(z):
+        return objective(z), equalities(z), inequalities(z)
+
+    def derivatives(z, lam, mu):
+        def lag(zz):
+            return objective(zz) + lam @ equalities(zz) + mu @ inequalities(zz)
+
+        return (
+            objective(z),
+            jax.grad(objective)(z),
+            equalities(z),
+            jax.jacfwd(equalities)(z),
+            inequalities(z),
+            jax.jacfwd(inequalities)(z),
+            jax.jacfwd(jax.jacfwd(lag))(z),
+        )
+
+    return values, derivatives

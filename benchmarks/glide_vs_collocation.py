@@ -1,0 +1,255 @@
+"""Cross-check: the same glide problem by CasADi + IPOPT direct collocation.
+
+``python benchmarks/glide_vs_collocation.py [--case "B(30,10-5,5)"] [--qmax-w-m2 Q] [--intervals 60]``
+
+Independent implementation of everything: the paper's Eq. 8-9 model, US76 (0-86 km, closed-form
+layers) and the pitch trim written symbolically in CasADi (the trim elevator is an algebraic
+variable at every collocation point with the constraint Cm = 0), Legendre-Gauss-Radau collocation
+of degree 3 on ``--intervals`` equal intervals with alpha and elevator at every collocation point,
+free final time, path constraints at every collocation point, IPOPT with exact (CasADi AD)
+Hessians. The JAX solution (multiple shooting through diffrax + interior point) is solved in the
+same run. Prints one JSON line per method (t_f, path length, range, peak heating, wall time) and
+one with the relative differences.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+
+def us76_casadi(ca, z):
+    """US76 density [kg/m^3] and speed of sound [m/s] at geometric altitude z [m] (CasADi)."""
+    from prahv_jax import constants as c
+
+    r0 = c.EARTH_RADIUS_M
+    h = r0 * z / (r0 + z)
+    hb, tb, lb = c.US76_H_BASE_M, c.US76_T_BASE_K, c.US76_LAPSE_K_M
+    # base pressures, host side
+    pb = [c.US76_P0_PA]
+    for i in range(len(hb) - 1):
+        dh = hb[i + 1] - hb[i]
+        if lb[i] == 0.0:
+            pb.append(pb[-1] * math.exp(-c.G0 * dh / (c.R_AIR * tb[i])))
+        else:
+            pb.append(pb[-1] * (tb[i] / (tb[i] + lb[i] * dh)) ** (c.G0 / (c.R_AIR * lb[i])))
+    rho = a = None
+    for i in range(len(hb)):
+        dh = h - hb[i]
+        t = tb[i] + lb[i] * dh
+        if lb[i] == 0.0:
+            p = pb[i] * ca.exp(-c.G0 * dh / (c.R_AIR * tb[i]))
+        else:
+            p = pb[i] * (tb[i] / t) ** (c.G0 / (c.R_AIR * lb[i]))
+        rho_i, a_i = p / (c.R_AIR * t), ca.sqrt(c.GAMMA_AIR * c.R_AIR * t)
+        if rho is None:
+            rho, a = rho_i, a_i
+        else:
+            rho, a = ca.if_else(h >= hb[i], rho_i, rho), ca.if_else(h >= hb[i], a_i, a)
+    return rho, a
+
+
+def paper_coefficients_casadi(mach, a_deg, d_deg, h_km):
+    """CL, CD, Cm of the paper's Eq. 8-9 (inputs Mach, alpha [deg], elevator [deg], H [km])."""
+    from prahv_jax._fit import _paper as P
+
+    x = (mach, a_deg, d_deg, h_km)
+
+    def poly(basis, coef):
+        out = 0
+        for mono, cf in zip(basis, coef):
+            term = cf
+            for xi, e in zip(x, mono):
+                if e:
+                    term = term * xi**e
+            out = out + term
+        return out
+
+    return poly(P.PAPER_BASIS_CL, P.PAPER_COEF_A), poly(P.PAPER_BASIS_CD, P.PAPER_COEF_B), poly(P.PAPER_BASIS_CM, P.PAPER_COEF_C)
+
+
+def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objective="path", intervals=60, degree=3, mass=900.0):
+    """Solve the glide with CasADi + IPOPT (LGR collocation); returns a dict of results."""
+    import casadi as ca
+
+    from prahv_jax import constants as c
+    from prahv_jax._trajectory._problem import parse_case
+
+    b = parse_case(case)
+    s_ref, g0 = c.PAPER_S_REF_M2, c.G0
+    deg = math.pi / 180.0
+    tau = np.append(0, ca.collocation_points(degree, "radau"))
+    cm_ = np.zeros((degree + 1, degree + 1))
+    dm = np.zeros(degree + 1)
+    bq = np.zeros(degree + 1)
+    for j in range(degree + 1):
+        p = np.poly1d([1])
+        for r in range(degree + 1):
+            if r != j:
+                p *= np.poly1d([1, -tau[r]]) / (tau[j] - tau[r])
+        dm[j] = p(1.0)
+        pd = np.polyder(p)
+        for r in range(degree + 1):
+            cm_[j, r] = pd(tau[r])
+        bq[j] = np.polyint(p)(1.0)
+
+    xs = ca.MX.sym("x", 3)
+    al = ca.MX.sym("a")
+    de = ca.MX.sym("d")
+    h, v, gam = xs[0] * 1e4, xs[1] * 1e3, xs[2]
+    rho, a = us76_casadi(ca, h)
+    mach = v / a
+    cl, cd, cmm = paper_coefficients_casadi(mach, al / deg, de / deg, h / 1e3)
+    qs = 0.5 * rho * v**2 * s_ref
+    lift, drag = qs * cl, qs * cd
+    rhs = ca.vertcat(v * ca.sin(gam) / 1e4, (-drag - mass * g0 * ca.sin(gam)) / mass / 1e3, (lift - mass * g0 * ca.cos(gam)) / (mass * v))
+    quad = v if objective == "path" else v * ca.cos(gam)
+    heat = c.PAPER_HEATING_COEFF_SI * ca.sqrt(rho) * v**3
+    f = ca.Function("f", [xs, al, de], [rhs, quad / 1e6, cmm, heat, v - 10.0 * a])
+
+    opti = ca.Opti()
+    tf = opti.variable()
+    opti.subject_to(opti.bounded(10.0, tf, 5000.0))
+    opti.set_initial(tf, 300.0)
+    dt = tf / intervals
+    xk = opti.variable(3)
+    opti.subject_to(xk[0] == b.h0 / 1e4)
+    opti.subject_to(xk[1] == b.v0 / 1e3)
+    J = 0
+    x_init = lambda s: [(b.h0 + s * (b.hf - b.h0)) / 1e4, (b.v0 + s * (b.vf - b.v0)) / 1e3, 0.0]
+    opti.set_initial(xk, x_init(0.0))
+    alphas, deltas, heats, states, times = [], [], [], [], []
+    for k in range(intervals):
+        xc = [opti.variable(3) for _ in range(degree)]
+        ac = [opti.variable() for _ in range(degree)]
+        dc = [opti.variable() for _ in range(degree)]
+        xend = dm[0] * xk
+        for j in range(1, degree + 1):
+            xp = cm_[0, j] * xk
+            for r in range(degree):
+                xp = xp + cm_[r + 1, j] * xc[r]
+            fj, qj, cmj, hj, m10 = f(xc[j - 1], ac[j - 1], dc[j - 1])
+            opti.subject_to(dt * fj == xp)
+            opti.subject_to(cmj == 0)
+            opti.subject_to(opti.bounded(-10 * deg, ac[j - 1], 10 * deg))
+            opti.subject_to(opti.bounded(-60 * deg, dc[j - 1], 60 * deg))
+            if elevator_limit_deg is not None:
+                opti.subject_to(opti.bounded(-elevator_limit_deg * deg, dc[j - 1], elevator_limit_deg * deg))
+            last = (k == intervals - 1) and (j == degree)
+            if not last:
+                opti.subject_to(opti.bounded(0.0, xc[j - 1][0], c.PAPER_GLIDE_CEILING_M / 1e4))
+                opti.subject_to(xc[j - 1][1] >= b.vf / 1e3)
+                opti.subject_to(m10 <= 0)
+                opti.subject_to(opti.bounded(-math.pi / 2, xc[j - 1][2], math.pi / 2))
+                if q_max is not None:
+                    opti.subject_to(hj / 1e6 <= q_max / 1e6)
+            J = J + bq[j] * qj * dt
+            xend = xend + dm[j] * xc[j - 1]
+            s = (k + tau[j]) / intervals
+            opti.set_initial(xc[j - 1], x_init(s))
+            opti.set_initial(ac[j - 1], 2 * deg)
+            opti.set_initial(dc[j - 1], 5 * deg)
+            alphas.append(ac[j - 1])
+            deltas.append(dc[j - 1])
+            heats.append(hj)
+            states.append(xc[j - 1])
+            times.append(s)
+        xk = opti.variable(3)
+        opti.subject_to(xk == xend)
+        opti.set_initial(xk, x_init((k + 1) / intervals))
+    opti.subject_to(xk[0] == b.hf / 1e4)
+    opti.subject_to(xk[1] == b.vf / 1e3)
+    opti.minimize(-J)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
+    t0 = time.perf_counter()
+    sol = opti.solve()
+    wall = time.perf_counter() - t0
+    dist = float(sol.value(J)) * 1e6
+    tf_v = float(sol.value(tf))
+    # the other distance by the same quadrature
+    st = np.array([sol.value(x) for x in states])
+    al_v = np.array([sol.value(a_) for a_ in alphas])
+    de_v = np.array([sol.value(d_) for d_ in deltas])
+    v_c = st[:, 1] * 1e3
+    w = np.tile(bq[1:], intervals) * tf_v / intervals
+    path = float(np.sum(w * v_c))
+    rng = float(np.sum(w * v_c * np.cos(st[:, 2])))
+    return {
+        "method": "casadi_ipopt_lgr",
+        "case": case,
+        "intervals": intervals,
+        "degree": degree,
+        "final_time_s": tf_v,
+        "path_length_m": path,
+        "range_m": rng,
+        "objective_m": dist,
+        "peak_heating_w_m2": float(np.max([sol.value(h_) for h_ in heats])),
+        "peak_elevator_deg": float(np.max(np.abs(de_v))) / deg,
+        "max_altitude_m": float(st[:, 0].max() * 1e4),
+        "alpha_at_limit_fraction": float(np.mean(np.abs(al_v) > 9.99 * deg)),
+        "wall_seconds": wall,
+        "ipopt_status": opti.stats()["return_status"],
+        "ipopt_iterations": int(opti.stats()["iter_count"]),
+    }
+
+
+def solve_jax(case: str, *, q_max=None, elevator_limit_deg=None, objective="path", segments=10, nodes=41, steps=4):
+    """Solve with prahv_jax (multiple shooting + interior point); returns a dict of results."""
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    from prahv_jax import paper_model
+    from prahv_jax._trajectory._glide import solution_summary, solve_glide
+    from prahv_jax._trajectory._problem import glide_problem
+
+    t0 = time.perf_counter()
+    prob = glide_problem(paper_model(), case, q_max_w_m2=q_max, elevator_limit_deg=elevator_limit_deg, objective=objective)
+    sol = solve_glide(prob, n_segments=segments, intervals_per_segment=(nodes - 1) // segments, steps_per_interval=steps)
+    wall = time.perf_counter() - t0
+    out = {"method": "prahv_jax_shooting_ip", "case": case}
+    out.update(solution_summary(sol))
+    out["wall_seconds_including_compile_and_verification"] = wall
+    out["max_altitude_m"] = float(np.max(sol.trajectory["altitude"]))
+    return out
+
+
+def main(argv=None):
+    """Run both solvers on one case and print three JSON lines."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", default="B(30,10-5,5)")
+    ap.add_argument("--qmax-w-m2", type=float, default=None)
+    ap.add_argument("--elevator-limit-deg", type=float, default=None)
+    ap.add_argument("--objective", default="path", choices=("path", "range"))
+    ap.add_argument("--intervals", type=int, default=60)
+    ap.add_argument("--skip-jax", action="store_true")
+    args = ap.parse_args(argv)
+    kw = dict(q_max=args.qmax_w_m2, elevator_limit_deg=args.elevator_limit_deg, objective=args.objective)
+    col = solve_collocation(args.case, intervals=args.intervals, **kw)
+    print(json.dumps(col), flush=True)
+    if args.skip_jax:
+        return
+    jx = solve_jax(args.case, **kw)
+    print(json.dumps(jx), flush=True)
+    cmp = {
+        "comparison": args.case,
+        "q_max_w_m2": args.qmax_w_m2,
+        "elevator_limit_deg": args.elevator_limit_deg,
+        **{f"rel_diff_{k}": (jx[k] - col[k]) / col[k] for k in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2")},
+        "casadi_wall_s": col["wall_seconds"],
+        "jax_compile_s": jx["compile_seconds"],
+        "jax_solve_s": jx["solve_seconds"],
+        "jax_wall_s": jx["wall_seconds_including_compile_and_verification"],
+    }
+    print(json.dumps(cmp), flush=True)
+
+
+if __name__ == "__main__":
+    main()

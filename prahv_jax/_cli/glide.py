@@ -1,0 +1,110 @@
+"""``prahv glide``: maximum-path (or range) unpowered glide, paper Eq. 13 / Table 3."""
+
+from __future__ import annotations
+
+import sys
+
+from ._common import add_force_flag, add_json_flag, finite_float
+
+MODEL_CHOICES = ("paper", "fit", "panel")
+
+
+def register(subparsers) -> None:
+    """Add the ``glide`` subcommand."""
+    p = subparsers.add_parser(
+        "glide",
+        help="optimal unpowered glide (Eq. 13) by multiple shooting + interior point",
+        description="Maximum-path (or range) glide between fixed end states B(h0_km,M0-hf_km,Mf), alpha in "
+        "[-10, 10] deg, trimmed elevator, h <= 60 km, v_f <= v <= Mach 10, optional heating and elevator "
+        "limits. Exit 1 when the solver does not meet its stopping criteria (e.g. an infeasible --qmax-w-m2).",
+    )
+    p.add_argument("--model", choices=MODEL_CHOICES, default="paper", help="aero model (default: paper, Eq. 9)")
+    p.add_argument("--case", default="B(30,10-5,5)", help="boundary values B(h0_km,M0-hf_km,Mf) (default B(30,10-5,5))")
+    p.add_argument("--qmax-w-m2", type=finite_float, default=None, help="heating limit [W/m^2] (Eq. 10), e.g. 2.8e6")
+    p.add_argument("--objective", choices=("path", "range"), default="path", help="path: integral v dt (paper); range: integral v cos(gamma) dt")
+    p.add_argument("--elevator-limit-deg", type=finite_float, default=None, help="|trim elevator| limit [deg] (paper: none)")
+    p.add_argument("--mass-kg", type=finite_float, default=900.0, help="mass [kg] (default 900)")
+    p.add_argument("--s-ref-m2", type=finite_float, default=None, help="reference area override [m^2]")
+    p.add_argument("--segments", type=int, default=10, help="shooting segments (default 10)")
+    p.add_argument("--nodes", type=int, default=41, help="alpha nodes, segments x k + 1 (default 41)")
+    p.add_argument("--steps", type=int, default=4, help="Tsit5 steps per control interval (default 4)")
+    p.add_argument("--max-iterations", type=int, default=200, help="interior-point iteration cap (default 200)")
+    p.add_argument("--plot", default=None, help="write the Fig. 12-style panels to this PNG")
+    p.add_argument("--out", default=None, help="write the trajectory to this NetCDF file")
+    add_force_flag(p)
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> dict:
+    """Solve and report; sets ``args.exit_status = 1`` when the solve did not converge."""
+    from tqdm import tqdm
+
+    from .._atomic import check_overwrite
+    from .._errors import PrahvFailure, PrahvInputError
+    from .._trajectory._glide import enable_compilation_cache, solution_summary, solve_glide
+    from .._trajectory._problem import glide_problem
+    from .._trajectory._solver import SolverOptions
+
+    if args.segments < 1 or args.segments > 100:
+        raise PrahvInputError(f"--segments must be in 1..100, got {args.segments}")
+    if args.nodes < args.segments + 1 or (args.nodes - 1) % args.segments:
+        raise PrahvInputError(
+            f"--nodes must be segments x k + 1 for an integer k >= 1 (e.g. {4 * args.segments + 1} for {args.segments} segments), got {args.nodes}"
+        )
+    if args.steps < 1 or args.steps > 50:
+        raise PrahvInputError(f"--steps must be in 1..50, got {args.steps}")
+    if args.max_iterations < 1:
+        raise PrahvInputError(f"--max-iterations must be >= 1, got {args.max_iterations}")
+    for path in (args.plot, args.out):
+        if path is not None:
+            check_overwrite(path, force=args.force)
+    if args.plot is not None and not str(args.plot).lower().endswith(".png"):
+        raise PrahvInputError(f"--plot must name a .png file, got {args.plot!r}")
+
+    if args.model == "paper":
+        from .._fit._paper import paper_model
+
+        aero = paper_model()
+    else:
+        try:
+            from .._models import aero_model_by_name
+        except ImportError as exc:  # pragma: no cover - the database layer is optional
+            raise PrahvFailure(f"model {args.model!r} is not available: {exc}") from None
+        aero = aero_model_by_name(args.model)
+
+    problem = glide_problem(
+        aero,
+        args.case,
+        objective=args.objective,
+        q_max_w_m2=args.qmax_w_m2,
+        elevator_limit_deg=args.elevator_limit_deg,
+        mass_kg=args.mass_kg,
+        s_ref_m2=args.s_ref_m2,
+    )
+    enable_compilation_cache()
+    with tqdm(total=2, desc="glide: compile + solve", file=sys.stderr, disable=None) as bar:
+        sol = solve_glide(
+            problem,
+            n_segments=args.segments,
+            intervals_per_segment=(args.nodes - 1) // args.segments,
+            steps_per_interval=args.steps,
+            options=SolverOptions(max_iterations=args.max_iterations),
+        )
+        bar.update(2)
+    result = {"case": problem.boundary.name, "model": args.model, "objective": args.objective}
+    result.update(solution_summary(sol))
+    if args.out is not None:
+        from .._trajectory._io import save_trajectory
+
+        save_trajectory(sol, args.out, force=args.force)
+        result["out"] = str(args.out)
+    if args.plot is not None:
+        from ..plotting._glide import plot_glide
+
+        plot_glide([sol], args.plot, force=args.force)
+        result["plot"] = str(args.plot)
+    if not sol.converged:
+        print(f"prahv glide: {sol.message}", file=sys.stderr)
+        args.exit_status = 1
+    return result

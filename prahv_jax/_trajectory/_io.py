@@ -1,0 +1,51 @@
+"""Writing a glide solution to NetCDF (xarray, h5netcdf engine, atomic write)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._atomic import atomic_path, check_overwrite
+
+
+def trajectory_dataset(sol):
+    """The dense trajectory of a `GlideSolution` as an `xarray.Dataset` (SI units in attrs).
+
+    Example:
+        >>> # ds = trajectory_dataset(sol); ds.altitude.attrs["units"]
+    """
+    import xarray as xr
+
+    tr = sol.trajectory
+    t = np.asarray(tr["time"]).ravel()
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    units = {
+        "altitude": "m", "speed": "m/s", "flight_path_angle": "rad", "alpha": "rad", "elevator": "rad",
+        "heating": "W/m^2", "path": "m", "range": "m",
+    }
+    data = {k: ("time", np.asarray(tr[k]).ravel()[keep], {"units": u}) for k, u in units.items()}
+    ds = xr.Dataset(data, coords={"time": ("time", t[keep], {"units": "s"})})
+    ds["alpha_nodes"] = ("alpha_node_time", np.asarray(tr["alpha_nodes"]), {"units": "rad"})
+    ds = ds.assign_coords(alpha_node_time=("alpha_node_time", np.asarray(tr["alpha_node_time"]), {"units": "s"}))
+    if sol.resim is not None:
+        r = sol.resim
+        ds = ds.assign_coords(resim_time=("resim_time", r.time, {"units": "s"}))
+        for k, u in (("altitude", "m"), ("speed", "m/s"), ("flight_path_angle", "rad"), ("alpha", "rad")):
+            ds[f"resim_{k}"] = ("resim_time", np.asarray(getattr(r, k)), {"units": u})
+    p = sol.transcription.problem
+    ds.attrs.update(
+        case=p.boundary.name, objective=p.objective, converged=int(sol.converged), final_time_s=sol.final_time,
+        path_length_m=sol.path_length, range_m=sol.range, peak_heating_w_m2=sol.peak_heating,
+        max_constraint_violation=sol.max_constraint_violation, iterations=sol.iterations,
+        q_max_w_m2=-1.0 if p.q_max is None else p.q_max,
+        elevator_limit_rad=-1.0 if p.elevator_limit is None else p.elevator_limit,
+    )
+    return ds
+
+
+def save_trajectory(sol, path, *, force: bool = False):
+    """Write `trajectory_dataset(sol)` to `path` atomically; refuses to overwrite unless `force`."""
+    check_overwrite(path, force=force)
+    ds = trajectory_dataset(sol)
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    return path

@@ -1,0 +1,80 @@
+"""Multiple-shooting transcription: spline, gradients and Hessian against finite differences."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from prahv_jax import paper_model
+from prahv_jax._trajectory._problem import glide_problem
+from prahv_jax._trajectory._transcription import Transcription, natural_spline_matrix, spline_eval
+from tests.helpers import assert_allclose
+
+
+def test_natural_spline_matches_scipy():
+    from scipy.interpolate import CubicSpline
+
+    y = np.array([0.3, -1.0, 2.0, 0.5, 0.0, 1.5])
+    m = natural_spline_matrix(len(y)) @ y
+    u = np.linspace(0, 5, 37)
+    ref = CubicSpline(np.arange(6.0), y, bc_type="natural")(u)
+    assert_allclose(spline_eval(jnp.asarray(y), jnp.asarray(m), jnp.asarray(u)), ref, rtol=1e-12, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def small():
+    prob = glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=2.8e6, elevator_limit_deg=20.0)
+    tr = Transcription(prob, n_segments=2, intervals_per_segment=2, steps_per_interval=2)
+    z = tr.initial_guess(tf=200.0) + 0.01 * jax.random.normal(jax.random.PRNGKey(1), (tr.n_variables,))
+    lam = jax.random.normal(jax.random.PRNGKey(2), (tr.n_eq,))
+    mu = jnp.abs(jax.random.normal(jax.random.PRNGKey(3), (tr.n_ineq,)))
+    der = eqx.filter_jit(lambda z, l, m: tr.derivatives(z, l, m))
+    val = eqx.filter_jit(lambda z: tr.evaluate(z))
+    return tr, z, lam, mu, der, val
+
+
+@pytest.mark.slow
+def test_derivatives_finite_and_match_fd(small):
+    tr, z, lam, mu, der, val = small
+    f, gf, c, jc, g, jg, hess = der(z, lam, mu)
+    for x in (gf, jc, jg, hess):
+        assert np.all(np.isfinite(np.asarray(x)))
+    # values agree with the plain evaluation
+    f2, c2, g2 = val(z)
+    assert_allclose(f, f2, rtol=1e-12)
+    assert_allclose(c, c2, rtol=1e-12, atol=1e-14)
+    # directional derivatives by central differences (step 1e-6 on O(1) scaled variables: error ~1e-10)
+    v = jax.random.normal(jax.random.PRNGKey(4), z.shape)
+    eps = 1e-6
+    fp, cp, gp = val(z + eps * v)
+    fm, cm, gm = val(z - eps * v)
+    assert_allclose(gf @ v, (fp - fm) / (2 * eps), rtol=1e-6, atol=1e-9)
+    assert_allclose(jc @ v, (cp - cm) / (2 * eps), rtol=1e-6, atol=1e-8)
+    assert_allclose(jg @ v, (gp - gm) / (2 * eps), rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.slow
+def test_hessian_matches_fd_of_gradient(small):
+    tr, z, lam, mu, der, _ = small
+    _, gf, _, jc, _, jg, hess = der(z, lam, mu)
+    assert_allclose(hess, hess.T, atol=1e-12)
+    v = jax.random.normal(jax.random.PRNGKey(5), z.shape)
+    eps = 1e-5
+
+    def grad_l(zz):
+        _, a, _, b, _, d, _ = der(zz, lam, mu)
+        return a + b.T @ lam + d.T @ mu
+
+    fd = (grad_l(z + eps * v) - grad_l(z - eps * v)) / (2 * eps)
+    assert_allclose(hess @ v, fd, rtol=1e-5, atol=1e-7 * float(jnp.max(jnp.abs(hess @ v))))
+
+
+def test_dense_grid_includes_interior_points():
+    prob = glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=2.8e6, elevator_limit_deg=20.0)
+    tr = Transcription(prob, n_segments=2, intervals_per_segment=2, steps_per_interval=2)
+    # every integration step point of every segment carries the path constraints
+    assert tr.n_ineq == tr.n_segments * tr.n_steps * tr.n_path + 2 * (tr.n_segments + 1) + 2
+    assert tr.n_path == 11  # 8 bounds + heating + 2 elevator
