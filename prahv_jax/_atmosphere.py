@@ -109,7 +109,8 @@ class US1976(AbstractAtmosphere):
         return c.US76_MAX_GEOMETRIC_ALTITUDE_M
 
     def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
-        z = jnp.asarray(altitude, dtype=jnp.result_type(float))
+        z = jnp.asarray(altitude)
+        z = z.astype(jnp.result_type(z.dtype, float))  # float32 stays float32, ints become float
         h = geopotential_altitude(z)
         hb = jnp.asarray(_HB, z.dtype)
         idx = jnp.clip(jnp.searchsorted(hb, h, side="right") - 1, 0, len(_HB) - 1)

@@ -237,7 +237,8 @@ def test_float32_mesh_gives_float32(vehicle):
     m32 = Mesh(vertices=mesh.vertices.astype(jnp.float32), topology=mesh.topology,
                hinge_point=mesh.hinge_point.astype(jnp.float32), elevator=0.0)
     r = panel_coefficients(m32, 10.0, 0.05, 0.02, 30e3)
-    assert r.CL.dtype == jnp.float32
+    for key in ("CL", "CD", "Cm", "CN", "CA", "CA_base", "CD_friction"):
+        assert getattr(r, key).dtype == jnp.float32, key
     r64 = panel_coefficients(vehicle, 10.0, 0.05, 0.02, 30e3)
     assert_allclose(r.CL, r64.CL, rtol=2e-5)
 

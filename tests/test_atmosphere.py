@@ -80,3 +80,6 @@ def test_shapes_and_dtype():
     s = US1976()(jnp.zeros((2, 3)))
     assert s.density.shape == (2, 3)
     assert US1976().max_altitude == 86e3
+    s32 = US1976()(jnp.float32(30e3))
+    assert s32.density.dtype == jnp.float32 and s32.viscosity.dtype == jnp.float32
+    assert_allclose(s32.density, 0.018410, rtol=1e-4)

@@ -108,7 +108,7 @@ def test_chunking_does_not_change_results():
 
 
 def test_chunk_size_bounds_memory():
-    assert chunk_size_for(100_000, itemsize=8, max_memory_bytes=2 * 1024**3) * 100_000 * 8 <= 4 * 1024**2
+    assert chunk_size_for(100_000, itemsize=8, max_memory_bytes=2 * 1024**3) * 100_000 * 8 <= 8 * 1024**2
     assert chunk_size_for(10**9, itemsize=8, max_memory_bytes=1024) == 1
 
 

@@ -176,7 +176,7 @@ def combine_fin(
     return fx, fz, m
 
 
-def chunk_size_for(n_tri: int, *, itemsize: int, max_memory_bytes: int, cache_bytes: int = 4 * 1024**2) -> int:
+def chunk_size_for(n_tri: int, *, itemsize: int, max_memory_bytes: int, cache_bytes: int = 8 * 1024**2) -> int:
     """Conditions per chunk: small enough to keep a (chunk x tri) slab near cache size, and far
     below `max_memory_bytes` (about 6 live slabs of chunk x tri numbers are assumed).
 
