@@ -92,6 +92,7 @@ from ._fit._basis_selection import cross_validated_rms as cross_validated_rms
 from ._fit._basis_selection import select_basis as select_basis
 from ._fit._comparison import compare_with_paper as compare_with_paper
 from ._fit._comparison import reference_factors as reference_factors
+from ._fit._comparison import geometry_drivers as geometry_drivers
 from ._heating import FlightCorridor as FlightCorridor
 from ._heating import HeatingFit as HeatingFit
 from ._heating import fit_heating_coefficient as fit_heating_coefficient

@@ -19,6 +19,7 @@ from prahv_jax import (
     units,
 )
 from prahv_jax._fit._least_squares import design_matrix_np
+from prahv_jax._geometry._parameters import GeometryParams
 from prahv_jax._fit._paper import PAPER_BASIS_CD, PAPER_BASIS_CL, PAPER_BASIS_CM, PAPER_COEF_A, PAPER_COEF_B, PAPER_COEF_C
 from prahv_jax._fit._polynomial import design_matrix
 from tests._database_fixtures import coarse_panel_database, paper_database
@@ -156,3 +157,23 @@ def test_comparison_rows_for_the_panel_database():
     assert_allclose(row["project_paper_ref"], row["project"] * conv, rtol=1e-14)
     for r in report["database_vs_paper"]:
         assert np.isfinite(r["rms_difference"]) and r["max_abs_difference"] >= r["rms_difference"]
+
+
+@pytest.mark.slow
+def test_geometry_drivers_match_finite_differences():
+    from prahv_jax._aero._panel_model import PanelAeroModel
+    from prahv_jax._fit._comparison import geometry_drivers
+
+    rows = {r["quantity"]: r for r in geometry_drivers(resolution="coarse")}
+    # Eq. 9's values, and the lift slope of the panel model on the coarse mesh close to it.
+    assert_allclose(rows["CL_alpha_per_deg"]["paper"], PAPER_COEF_A[2], rtol=0)
+    assert_allclose(rows["CL_alpha_per_deg"]["project"], rows["CL_alpha_per_deg"]["paper"], rtol=0.05)
+    # d Cm_alpha / d x_cg against a central difference (Cm is linear in x_cg: exact up to round-off).
+    def cm_alpha(xcg):
+        m = PanelAeroModel(GeometryParams(), resolution="coarse", x_cg=xcg)
+        c = m.coefficients(10.0, np.array([-1.0, 1.0]) * units.DEG, 0.0, 30e3)
+        return float((c.Cm[1] - c.Cm[0]) / 2.0 * m.s_ref / 0.9755 * m.l_ref)
+
+    fd = (cm_alpha(0.71) - cm_alpha(0.69)) / 0.02
+    assert_allclose(rows["Cm_alpha_per_deg"]["d_x_cg"], fd, rtol=1e-8)
+    assert rows["CD0"]["d_x_cg"] == 0.0

@@ -33,11 +33,16 @@ GEOMETRY_NOTES: tuple[str, ...] = (
     "elevator derivatives dCL/d delta and dCm/d delta and most of the alpha-stiffness Cm_alpha about x_cg = 0.7 L.",
     "The nose exponent n (0.75 chosen; not in the paper) changes the nose's wave drag and the forebody lift, "
     "hence CD at zero lift and the centre of pressure.",
-    "x_cg = 0.7 L for both; the sign and size of Cm_alpha depend on the centre of pressure relative to it, so "
-    "small differences in fin area move Cm strongly.",
+    "x_cg = 0.7 L for both; Cm_alpha depends on the centre of pressure relative to it. At Mach 10, 30 km "
+    "(coarse mesh, geometry_drivers) the project's CL_alpha is 0.0370 per deg against Eq. 9's 0.0374, but its "
+    "Cm_alpha is 0.081 against 0.053 per deg: moving x_cg forward by 0.10 L, or 1.9 m more fin span, would close "
+    "that gap to first order, so the paper's vehicle had its centre of pressure further aft (larger fins) than the "
+    "fins chosen here.",
     "Skin friction (Eq. 5-6, laminar below Re = 1e6) grows strongly with altitude in the project's model "
     "(CD_friction ~ 0.2 at 80 km), while the paper's fit has only a small linear altitude term "
-    "(b7 = 3.7e-5 per km): the paper's data evidently did not contain that growth.",
+    "(b7 = 3.7e-5 per km): the paper's data evidently did not contain that growth. At Mach 10, 30 km the "
+    "project's CD0 is 0.059 against Eq. 9's 0.040 (paper references); no single geometry parameter closes that "
+    "(the nose exponent would have to change by -7), so friction and base-drag modelling drive it.",
 )
 """Which geometry and modelling choices drive the differences (text for reports)."""
 
@@ -158,17 +163,78 @@ def database_vs_paper(ds) -> list[dict]:
     return rows
 
 
-def compare_with_paper(ds, fitted: FittedModels | None = None) -> dict:
+DRIVER_PARAMETERS: tuple[str, ...] = ("n", "fin_span", "fin_root_chord", "x_cg")
+"""Geometry parameters `geometry_drivers` differentiates with respect to."""
+
+
+def _paper_derivatives(mach: float, altitude_km: float) -> dict[str, float]:
+    a, b, cc = PAPER_COEF_A, PAPER_COEF_B, PAPER_COEF_C
+    cd0 = b[0] * mach**2 + b[1] * mach + b[7] * altitude_km + b[8]
+    return {"CD0": cd0, "CL_alpha_per_deg": a[2], "Cm_alpha_per_deg": cc[2]}
+
+
+def geometry_drivers(*, mach: float = 10.0, altitude_km: float = 30.0, resolution: str = "coarse") -> list[dict]:
+    """Which geometry choices drive the differences from Eq. 9: exact sensitivities by autodiff.
+
+    At (mach, altitude_km), alpha = 0 and elevator = 0, on the paper's references, compares the
+    panel model's zero-lift drag CD0, lift slope CL_alpha and moment slope Cm_alpha [per deg]
+    (central differences over alpha = +-1 deg, exact for the odd parts) with Eq. 9's, and gives
+    their derivatives with respect to the nose exponent n, fin span [m], fin root chord [m] and
+    x_cg [fraction of L] through the differentiable mesh (`jax.jacfwd`), plus the first-order
+    change of each parameter that alone would close the gap.
+
+    Args:
+        mach: Mach number [-].
+        altitude_km: altitude [km].
+        resolution: mesh resolution (compilation takes ~10-30 s).
+
+    Returns:
+        One dict per quantity: ``quantity``, ``project``, ``paper``, ``d_<param>`` and
+        ``change_to_match_<param>`` (None when the derivative is ~0).
+    """
+    import jax
+    import jax.numpy as jnp
+
+    from .. import units
+    from .._aero._panel_model import PanelAeroModel
+    from .._geometry._parameters import GeometryParams
+
+    def quantities(v):
+        n, span, chord, xcg = v[0], v[1], v[2], v[3]
+        model = PanelAeroModel(GeometryParams(n=n, fin_span=span, fin_root_chord=chord), resolution=resolution, x_cg=xcg)
+        a = jnp.array([-1.0, 0.0, 1.0]) * units.DEG
+        co = model.coefficients(mach, a, 0.0, altitude_km * units.KM)
+        f = model.s_ref / c.PAPER_S_REF_M2
+        return jnp.stack([co.CD[1] * f, (co.CL[2] - co.CL[0]) / 2.0 * f, (co.Cm[2] - co.Cm[0]) / 2.0 * f * model.l_ref / c.PAPER_L_REF_M])
+
+    p0 = GeometryParams()
+    x0 = jnp.array([p0.n, p0.fin_span, p0.fin_root_chord, c.PAPER_XCG_FRACTION])
+    val = np.asarray(jax.jit(quantities)(x0))
+    jac = np.asarray(jax.jit(jax.jacfwd(quantities))(x0))
+    paper = _paper_derivatives(mach, altitude_km)
+    rows = []
+    for i, name in enumerate(("CD0", "CL_alpha_per_deg", "Cm_alpha_per_deg")):
+        row = {"quantity": name, "project": float(val[i]), "paper": float(paper[name]), "mach": mach, "altitude_km": altitude_km}
+        gap = paper[name] - val[i]
+        for j, pname in enumerate(DRIVER_PARAMETERS):
+            row[f"d_{pname}"] = float(jac[i, j])
+            row[f"change_to_match_{pname}"] = float(gap / jac[i, j]) if abs(jac[i, j]) > 1e-12 else None
+        rows.append(row)
+    return rows
+
+
+def compare_with_paper(ds, fitted: FittedModels | None = None, *, drivers: bool = False) -> dict:
     """Everything the reproduction report prints about the database and the fit.
 
     Args:
         ds: the project's aero database.
         fitted: its paper-form fit (computed when None).
+        drivers: also compute `geometry_drivers` (autodiff through the mesh; ~30 s).
 
     Returns:
         Dict with ``coefficients`` (`coefficient_table`), ``statistics`` (`statistics_table`),
-        ``database_vs_paper`` (`database_vs_paper`), ``reference`` (the two sets of references)
-        and ``notes`` (`GEOMETRY_NOTES`).
+        ``database_vs_paper`` (`database_vs_paper`), ``reference`` (the two sets of references),
+        ``notes`` (`GEOMETRY_NOTES`) and, with `drivers`, ``drivers`` (`geometry_drivers`).
 
     Example:
         >>> report = compare_with_paper(load_database("db.nc"))   # doctest: +SKIP
@@ -177,7 +243,7 @@ def compare_with_paper(ds, fitted: FittedModels | None = None) -> dict:
         from ._least_squares import fit_database
 
         fitted = fit_database(ds, basis="paper")
-    return {
+    out = {
         "coefficients": coefficient_table(fitted) if fitted.basis_name == "paper" else [],
         "statistics": statistics_table(fitted),
         "database_vs_paper": database_vs_paper(ds),
@@ -189,3 +255,6 @@ def compare_with_paper(ds, fitted: FittedModels | None = None) -> dict:
         },
         "notes": list(GEOMETRY_NOTES),
     }
+    if drivers:
+        out["drivers"] = geometry_drivers(resolution=str(ds.attrs.get("resolution", "coarse")))
+    return out
