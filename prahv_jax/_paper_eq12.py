@@ -114,14 +114,24 @@ def eq12_linearization(vehicle: Vehicle, *, units_: str = "paper") -> tuple[Line
     return linearize(vehicle, x0, u0, units=units_), float(u0) / units.DEG
 
 
-def paper_reading_linearization(vehicle: Vehicle) -> tuple[Linearization, float]:
+def paper_reading_linearization(
+    vehicle: Vehicle,
+    *,
+    h_in_metres: bool = True,
+    frozen_atmosphere: bool = True,
+    b_slips: bool = True,
+) -> tuple[Linearization, float]:
     """The linearisation as the paper appears to have made it (readings 1-3 of the module doc).
 
     H in metres in the fit, atmosphere frozen at 30 km for the h derivatives, B[1] negated and
-    B[2], B[3] multiplied by v. Only meaningful for the paper's polynomial model.
+    B[2], B[3] multiplied by v. Each reading can be switched off to see which entries it
+    explains. Only meaningful for the paper's polynomial model.
 
     Args:
         vehicle: `Vehicle` whose aero model is a `PolynomialAeroModel` in the paper's inputs.
+        h_in_metres: reading 1 (feed H to Eq. 9 in metres).
+        frozen_atmosphere: reading 2 (density and speed of sound not differentiated in h).
+        b_slips: reading 3 (B[1] sign, B[2] and B[3] without 1/v).
 
     Returns:
         (linearisation in the paper convention, trim elevator [deg]).
@@ -129,10 +139,13 @@ def paper_reading_linearization(vehicle: Vehicle) -> tuple[Linearization, float]
     Example:
         >>> # lin, trim_deg = paper_reading_linearization(veh)  # trim 7.5972 deg
     """
-    veh = eqx.tree_at(lambda v: v.aero, vehicle, altitude_in_metres(vehicle.aero))
+    veh = eqx.tree_at(lambda v: v.aero, vehicle, altitude_in_metres(vehicle.aero)) if h_in_metres else vehicle
     x0, u0 = _paper_point(veh)  # trim and speed with the real US76 at 30 km
-    veh = eqx.tree_at(lambda v: v.atmosphere, veh, FrozenAtmosphere(altitude=c.PAPER_EQ12_ALTITUDE_M))
+    if frozen_atmosphere:
+        veh = eqx.tree_at(lambda v: v.atmosphere, veh, FrozenAtmosphere(altitude=c.PAPER_EQ12_ALTITUDE_M))
     lin = linearize(veh, x0, u0, units="paper")
+    if not b_slips:
+        return lin, float(u0) / units.DEG
     v = x0[1]
     b = lin.b.at[1].multiply(-1.0).at[2].multiply(v).at[3].multiply(v)
     return eqx.tree_at(lambda l: l.b, lin, b), float(u0) / units.DEG
@@ -198,7 +211,9 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
     ``unit``, ``paper``, ``project`` (exact linearisation, paper convention), ``rel_diff``
     (project - paper) / |paper| (None where the paper prints 0), ``agrees`` (within `rtol`, or
     |project| <= 1e-9 of the column's scale where the paper prints 0), and for the paper model
-    ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed);
+    ``paper_reading`` / ``reading_agrees`` (the reconstruction of what the paper computed) and
+    ``fixed_by`` (the first cumulative reading, "H in metres", "+ frozen atmosphere" or
+    "+ B sign and 1/v", under which a disagreeing entry agrees);
     ``explanation`` for every row (numbers in it are computed, not pasted). Poles are matched to
     the printed ones within the same mode family (participation factors), then by nearest
     assignment, and carry ``mode`` and ``paper_mode``.
@@ -225,13 +240,28 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
     vehicle = Vehicle(aero=aero, mass=c.PAPER_STABILITY_MASS_KG, inertia=c.PAPER_STABILITY_INERTIA_KG_M2)
     lin, trim_deg = eq12_linearization(vehicle)
     rec, rec_trim = paper_reading_linearization(vehicle) if is_paper else (None, None)
+    stages = []  # cumulative readings, to name the first that makes each entry agree
+    if is_paper:
+        for label, kw in (
+            ("H in metres", dict(h_in_metres=True, frozen_atmosphere=False, b_slips=False)),
+            ("+ frozen atmosphere", dict(h_in_metres=True, frozen_atmosphere=True, b_slips=False)),
+            ("+ B sign and 1/v", dict(h_in_metres=True, frozen_atmosphere=True, b_slips=True)),
+        ):
+            lin_s, trim_s = paper_reading_linearization(vehicle, **kw)
+            stages.append((label, np.asarray(lin_s.a), np.asarray(lin_s.b)[:, 0], trim_s, lin_s))
     pa = np.array(c.PAPER_EQ12_A)
     pb = np.array(c.PAPER_EQ12_B)
     vals = _explanation_values(vehicle, lin, rec, trim_deg, rec_trim, pa, pb) if is_paper else {}
     col_scale = np.maximum(np.abs(pa).max(axis=0), 1e-300)
     rows: list[dict] = []
 
-    def add(quantity, unit, paper, project, scale, reading=None, explanation=""):
+    def first_stage(paper, scale, pick):
+        for label, a_s, b_s, trim_s, _ in stages:
+            if _agrees(pick(a_s, b_s, trim_s), paper, scale, rtol):
+                return label
+        return None
+
+    def add(quantity, unit, paper, project, scale, reading=None, explanation="", pick=None):
         ok = _agrees(project, paper, scale, rtol)
         row = {
             "model": model_name,
@@ -246,13 +276,18 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
             row["paper_reading"] = reading
             row["reading_agrees"] = None if reading is None else bool(_agrees(reading, paper, scale, rtol))
             row["explanation"] = "agrees" if ok else explanation.format(**vals)
+            row["fixed_by"] = None if ok or pick is None else first_stage(paper, scale, pick)
         else:
             row["explanation"] = "agrees" if ok else f"{other} (the paper-side reading is in the paper model's rows)"
         rows.append(row)
 
-    add("trim_elevator_deg", "deg", c.PAPER_STABILITY_TRIM_ELEVATOR_DEG, trim_deg, 1.0, rec_trim, _TRIM_TEXT)
+    add("trim_elevator_deg", "deg", c.PAPER_STABILITY_TRIM_ELEVATOR_DEG, trim_deg, 1.0, rec_trim, _TRIM_TEXT,
+        pick=lambda a_, b_, t_: t_)
+    half_digit = 0.5e-4  # the paper prints 7.5972
+    rows[-1]["printed_digits_agree"] = bool(abs(trim_deg - c.PAPER_STABILITY_TRIM_ELEVATOR_DEG) <= half_digit)
     if is_paper:
         rows[-1]["explanation"] = _TRIM_TEXT.format(**vals)
+        rows[-1]["reading_printed_digits_agree"] = bool(abs(rec_trim - c.PAPER_STABILITY_TRIM_ELEVATOR_DEG) <= half_digit)
     a, b = np.asarray(lin.a), np.asarray(lin.b)[:, 0]
     ra = None if rec is None else np.asarray(rec.a)
     rb = None if rec is None else np.asarray(rec.b)[:, 0]
@@ -260,11 +295,11 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
         for j in range(5):
             expl = _EXPLAIN_A.get((i, j), "differs; see rel_diff")
             add(f"A[{i},{j}]", f"{_UNIT_ROW[i]} per {_UNIT_COL[j]}", float(pa[i, j]), float(a[i, j]), float(col_scale[j]),
-                None if ra is None else float(ra[i, j]), expl)
+                None if ra is None else float(ra[i, j]), expl, pick=lambda a_, b_, t_, i=i, j=j: float(a_[i, j]))
     b_scale = float(np.abs(pb).max())
     for i in range(5):
         add(f"B[{i}]", f"{_UNIT_ROW[i]} per deg", float(pb[i]), float(b[i]), b_scale,
-            None if rb is None else float(rb[i]), _EXPLAIN_B.get(i, "differs; see rel_diff"))
+            None if rb is None else float(rb[i]), _EXPLAIN_B.get(i, "differs; see rel_diff"), pick=lambda a_, b_, t_, i=i: float(b_[i]))
 
     # Poles: matched to the printed ones within the same mode family, then nearest.
     pp = np.array(c.PAPER_EQ12_POLES)
@@ -283,6 +318,7 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
 
     proj_ev, proj_kinds = matched(lin)
     rec_ev = matched(rec)[0] if rec is not None else None
+    stage_ev = [(label, matched(lin_s)[0]) for label, _, _, _, lin_s in stages]
     scale = float(np.abs(pp).max())
     for k in range(5):
         p = complex(pp[k])
@@ -309,6 +345,9 @@ def eq12_rows(model: str | object = "paper", *, rtol: float = c.EQ12_AGREEMENT_R
                 row["explanation"] = "agrees" if row["agrees"] else _EXPLAIN_POLE.get(
                     printed_kinds[k], "follows from the A entries that differ"
                 ).format(**vals)
+                row["fixed_by"] = None if row["agrees"] else next(
+                    (label for label, ev_s in stage_ev if _agrees(float(get(ev_s[k])), paper_v, scale, rtol)), None
+                )
             else:
                 row["explanation"] = "agrees" if row["agrees"] else f"{other} (the paper-side reading is in the paper model's rows)"
             rows.append(row)

@@ -137,6 +137,15 @@ def test_refuses_nonphysical_state():
         linearize_batch(VEH, jnp.stack([X0, X0.at[1].set(0.0)]), jnp.stack([U0, U0]))
 
 
+def test_eq12_rows_for_another_model_object():
+    from prahv_jax._paper_eq12 import altitude_in_metres
+
+    rows = eq12_rows(altitude_in_metres(paper_model()))
+    assert all(r["model"] == "paper" and r["explanation"] for r in rows)
+    assert rows[0]["printed_digits_agree"]  # this model is the paper's H-in-metres evaluation
+    assert "paper_reading" not in rows[0]
+
+
 def test_eq12_reproduction_rows():
     rows = eq12_rows("paper")
     by = {r["quantity"]: r for r in rows}
@@ -154,6 +163,11 @@ def test_eq12_reproduction_rows():
     # The paper reading (H in metres, frozen atmosphere, B sign and 1/v) reproduces every entry.
     assert all(r["reading_agrees"] for r in rows)
     assert abs(by["trim_elevator_deg"]["paper_reading"] - 7.5972) < 0.5e-4
+    assert by["trim_elevator_deg"]["reading_printed_digits_agree"] and not by["trim_elevator_deg"]["printed_digits_agree"]
+    # Which reading explains what (cumulative: H in metres, + frozen atmosphere, + B slips).
+    assert by["A[1,1]"]["fixed_by"] == "H in metres"
+    assert {by[q]["fixed_by"] for q in ("A[1,0]", "A[2,0]", "A[3,0]", "A[4,0]")} == {"+ frozen atmosphere"}
+    assert {by[q]["fixed_by"] for q in ("B[1]", "B[2]", "B[3]")} == {"+ B sign and 1/v"}
     assert by["B[1]"]["project"] < 0 < by["B[1]"]["paper"]
     # The missing 1/v: ratio v, up to the small change of dCL/d delta with the H-in-metres trim.
     assert_allclose(by["B[2]"]["paper_reading"] / by["B[2]"]["project"], float(X0[1]), rtol=2e-3)
