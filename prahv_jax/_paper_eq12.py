@@ -27,9 +27,9 @@ import numpy as np
 from . import constants as c
 from . import units
 from ._atmosphere import AbstractAtmosphere, AtmosphereState, US1976
-from ._dynamics import STATE_NAMES, Vehicle
+from ._dynamics import Vehicle
 from ._fit._polynomial import PolynomialAeroModel
-from ._linearize import Linearization, linearize, operating_point, poles
+from ._linearize import Linearization, linearize, operating_point
 from ._stability import identify_modes
 
 _H_TERM = (0, 0, 0, 1)
@@ -424,5 +424,4 @@ __all__ = [
     "paper_reading_linearization",
     "eq12_rows",
     "eq12_summary",
-    "STATE_NAMES",
 ]
