@@ -92,10 +92,18 @@ def run(args) -> dict:
     check_range("--elevator-deg", args.elevator_deg, -c.AERO_ELEVATOR_MAX_DEG, c.AERO_ELEVATOR_MAX_DEG, unit="deg")
     check_range("--altitude-km", args.altitude_km, 0.0, c.US76_MAX_GEOMETRIC_ALTITUDE_M / units.KM, unit="km")
     check_range("--xcg", args.xcg, 0.0, 1.0, unit="of the body length")
+    check_range("--zcg-m", args.zcg_m, -100.0, 100.0, unit="m")
     if args.s_ref_m2 is not None:
         check_positive("--s-ref-m2", args.s_ref_m2, unit="m^2")
+        check_range("--s-ref-m2", args.s_ref_m2, 1e-6, 1e4, unit="m^2")  # beyond: coefficients over/underflow
     if args.l_ref_m is not None:
         check_positive("--l-ref-m", args.l_ref_m, unit="m")
+        check_range("--l-ref-m", args.l_ref_m, 1e-3, 1e3, unit="m")
+    if args.mesh is not None and args.elevator_deg != 0.0:
+        raise PrahvInputError(
+            f"--elevator-deg {args.elevator_deg:g} needs the PRAHV mesh: an imported --mesh has no movable elevator "
+            "(valid with --mesh: 0)"
+        )
     for flag, path in (("--plot-cp", args.plot_cp), ("--plot-curves", args.plot_curves)):
         if path is not None:
             if not str(path).lower().endswith(".png"):
