@@ -1,0 +1,48 @@
+"""``prahv glide``: input errors (exit 2), infeasible problem (exit 1), JSON fields."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from prahv_jax.cli import main
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["glide", "--case", "B(30,10,5,5)"], "malformed case name"),
+        (["glide", "--case", "B(30,10-5,5)", "--nodes", "40"], "--nodes"),
+        (["glide", "--case", "B(90,10-5,5)"], "h0_km"),
+        (["glide", "--qmax-w-m2", "-5"], "q_max"),
+        (["glide", "--plot", "x.pdf"], ".png"),
+    ],
+)
+def test_input_errors_exit_2(argv, needle, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+
+
+def test_existing_output_needs_force(tmp_path, capsys):
+    out = tmp_path / "t.nc"
+    out.write_text("old")
+    assert main(["glide", "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert out.read_text() == "old"
+
+
+@pytest.mark.slow
+def test_infeasible_exit_1_with_json(capsys):
+    argv = ["glide", "--case", "B(50,10-5,3)", "--qmax-w-m2", "1e5", "--segments", "3", "--nodes", "7", "--steps", "2",
+            "--max-iterations", "15", "--json"]
+    assert main(argv) == 1
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert d["converged"] is False and d["max_constraint_violation"] > 1e-6
+    for key in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2", "resim_final_altitude_m",
+                "resim_final_mach", "iterations", "compile_seconds", "solve_seconds"):
+        assert key in d
+    assert "not converged" in cap.err

@@ -1,0 +1,42 @@
+"""End-to-end glide on the paper model at small settings: convergence, constraints, re-simulation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from prahv_jax import paper_model, units
+from prahv_jax._trajectory._glide import solve_glide
+from prahv_jax._trajectory._problem import glide_problem
+from prahv_jax._trajectory._solver import SolverOptions
+
+
+@pytest.mark.slow
+def test_small_glide_converges_and_resimulates():
+    prob = glide_problem(paper_model(), "B(30,10-5,5)")
+    sol = solve_glide(prob, n_segments=5, intervals_per_segment=2, steps_per_interval=4)
+    assert sol.converged, sol.message
+    assert sol.max_constraint_violation <= 1e-6
+    tr = sol.trajectory
+    # path constraints on the dense grid (tolerance: the solver's scaled 1e-6 times the scales)
+    assert np.max(tr["altitude"]) <= 60e3 + 1e-2
+    assert np.max(np.abs(tr["alpha"])) <= 10 * units.DEG + 1e-6
+    assert np.min(tr["speed"]) >= prob.boundary.vf - 1e-3
+    # the optimum climbs towards the ceiling and rides the alpha bound (SPEC section 6)
+    assert np.max(tr["altitude"]) > 55e3
+    # PCHIP re-simulation with adaptive Dopri8 ends within 0.1 % of the boundary values
+    r = sol.resim
+    assert r.altitude_error < 1e-3 and r.speed_error < 1e-3
+    assert abs(r.final_mach - 5.0) / 5.0 < 1e-3
+    assert sol.path_length > 5e5 and sol.final_time > 150.0
+
+
+@pytest.mark.slow
+def test_infeasible_heating_limit_is_reported():
+    prob = glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=1.0e5)
+    sol = solve_glide(
+        prob, n_segments=3, intervals_per_segment=2, steps_per_interval=2, options=SolverOptions(max_iterations=15), verify=False
+    )
+    assert not sol.converged
+    assert sol.max_constraint_violation > 1e-6
+    assert "not converged" in sol.message and "heating limit" in sol.message
