@@ -67,7 +67,7 @@ def settings_for(quick: bool) -> Settings:
     if quick:
         return Settings(
             quick=True, resolution="coarse", grid="coarse", glide_cases=(TABLE3_CASES[0],), glide_heating_case=None,
-            glide_elevator_limit_deg=None, glide_segments=6, glide_intervals=3, glide_steps=3, design_quick=True,
+            glide_elevator_limit_deg=None, glide_segments=4, glide_intervals=2, glide_steps=2, design_quick=True,
         )
     del c
     return Settings(

@@ -24,8 +24,11 @@ def _plot_nose(path, studies: dict):
     for name, r in studies.items():
         curve = r.get("curve")
         if curve:
-            n, cd = np.asarray(curve["exponent"] if isinstance(curve, dict) else [p[0] for p in curve]), \
-                np.asarray(curve["cd"] if isinstance(curve, dict) else [p[1] for p in curve])
+            if isinstance(curve, dict):
+                n, cd = np.asarray(curve["exponent"]), np.asarray(curve["cd"])
+            else:
+                n = np.asarray([p["exponent"] if isinstance(p, dict) else p[0] for p in curve])
+                cd = np.asarray([p["cd"] if isinstance(p, dict) else p[1] for p in curve])
             line, = ax.plot(n, cd, "-o", ms=3, label=f"{name}")
             ax.plot([r["exponent"]], [r["cd"]], "*", ms=14, color=line.get_color(), label=f"{name} optimum n = {r['exponent']:.3f}")
     ax.axvline(0.69, color="k", ls=":", lw=1, label="Mason & Lee 1994: ~0.69")

@@ -105,8 +105,11 @@ def stage_glide(ctx: Context) -> None:
         trajectories[label] = _trajectory_arrays(sol)
         r = sol.resim
         bnd_ok = r is not None and r.altitude_error < 1e-3 and r.speed_error < 1e-3
+        err = None if r is None else max(r.altitude_error, r.speed_error)
         v = ("converged" if sol.converged else "NOT converged") + "; " + (
-            "re-simulation meets the boundary values (0.1%)" if bnd_ok else "re-simulation misses the boundary values")
+            "no re-simulation" if err is None else
+            f"re-simulation meets the boundary values ({100 * err:.2g}% <= 0.1%)" if bnd_ok else
+            f"re-simulation misses the boundary values by {100 * err:.2g}% (> 0.1%" + (": coarse quick settings)" if s.quick else ")"))
         if q_max:
             v += "; peak heating within Q_max" if sol.peak_heating <= q_max * (1 + 1e-6) else "; peak heating ABOVE Q_max"
         rows.append([label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, sol.final_time, sol.path_length / units.KM,
