@@ -190,6 +190,70 @@ def test_fuzz_linearize(parts):
         assert np.all(np.isfinite(r.raw["A"])) and np.all(np.isfinite(r.raw["B"]))
 
 
+# --- aero, atmosphere ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def mesh_files(tmp_path_factory):
+    """A good closed STL and broken ones (truncated, empty, open, inverted), plus a foreign file."""
+    import trimesh
+
+    work = tmp_path_factory.mktemp("meshes")
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    files = {"sphere": work / "sphere.stl"}
+    data = sphere.export(file_type="stl")
+    files["sphere"].write_bytes(data)
+    files["truncated"] = work / "truncated.stl"
+    files["truncated"].write_bytes(data[: len(data) - 101])
+    files["empty"] = work / "empty.stl"
+    files["empty"].write_bytes(b"")
+    box = trimesh.creation.box()
+    files["open"] = work / "open.stl"
+    files["open"].write_bytes(trimesh.Trimesh(box.vertices, box.faces[:-1], process=False).export(file_type="stl"))
+    files["inverted"] = work / "inverted.stl"
+    files["inverted"].write_bytes(trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False).export(file_type="stl"))
+    files["foreign"] = work / "foreign.nc"
+    files["foreign"].write_bytes(b"CDF\x01garbage")
+    files["missing"] = work / "missing.stl"
+    return files
+
+
+@FUZZ_FEW
+@given(
+    st.tuples(
+        option("--mach", number(1.5, 30.0), p_omit=False),
+        option("--alpha-deg", number(-89.0, 89.0), p_omit=False),
+        option("--altitude-km", number(0.0, 86.0), p_omit=False),
+        option("--elevator-deg", number(-45.0, 45.0)),
+        option("--xcg", number(0.0, 1.0)),
+        option("--zcg-m", number(-1.0, 1.0)),
+        option("--s-ref-m2", number(0.1, 2.0)),
+        option("--l-ref-m", number(1.0, 10.0)),
+        option("--cp-model", st.sampled_from(["dahlem-buck", "newtonian", "modified-newtonian", "tangent-cone", "x"])),
+    ),
+    st.sampled_from([None, None, None, "sphere", "truncated", "empty", "open", "inverted", "foreign", "missing"]),
+)
+def test_fuzz_aero(mesh_files, parts, mesh):
+    args = [x for a, b in zip(flat(parts)[::2], flat(parts)[1::2]) for x in ([f"{a}={b}"] if b.startswith("-") else [a, b])]
+    extra = ["--mesh", mesh_files[mesh]] if mesh else []
+    r = run_cli(["aero", "--json", "--resolution", "coarse", *args, *extra])
+    assert_clean(r)
+    if mesh not in (None, "sphere"):
+        assert r.rc == 2, r
+    if r.rc == 0:
+        assert r.raw["CD"] > 0.0
+
+
+@FUZZ
+@given(number(0.0, 86.0))
+def test_fuzz_atmosphere(altitude):
+    flag = f"--altitude-km={altitude}"
+    r = run_cli(["atmosphere", "--json", flag])
+    assert_clean(r)
+    if r.rc == 0:
+        assert r.raw["density_kg_m3"] > 0.0 and r.raw["temperature_K"] > 0.0
+
+
 # --- mesh ---------------------------------------------------------------------------------------
 
 
