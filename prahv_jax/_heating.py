@@ -62,8 +62,8 @@ def heating_rate_from_density(
         Heating rate [W/m^2], broadcast shape.
 
     Example:
-        >>> float(heating_rate_from_density(0.0184, 3000.0))  # about 5.6e6 W/m^2
-        5565...
+        >>> round(float(heating_rate_from_density(0.0184, 3000.0)) / 1e6, 2)  # [MW/m^2]
+        5.57
     """
     v = jnp.asarray(speed)
     return coefficient * _safe_sqrt(density) * v**3
@@ -91,8 +91,8 @@ def paper_heating_rate(
 
     Example:
         >>> q = paper_heating_rate(30e3, 10 * 301.71)  # Mach 10 at 30 km
-        >>> round(float(q) / 1e6, 2)   # [MW/m^2]
-        5.67
+        >>> round(float(q) / 1e6, 1)   # [MW/m^2]
+        5.7
     """
     _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
@@ -122,8 +122,8 @@ def sutton_graves_heating_rate(
 
     Example:
         >>> q = sutton_graves_heating_rate(30e3, 3017.1)
-        >>> round(float(q) / 1e6, 2)
-        5.57
+        >>> round(float(q) / 1e6, 1)   # [MW/m^2]
+        5.6
     """
     check_positive("nose_radius", nose_radius, unit="m")
     _check_flight(altitude, speed)

@@ -176,7 +176,7 @@ def fit_basis(basis: Basis, inputs: np.ndarray, y: np.ndarray) -> FitResult:
     Example:
         >>> x = np.array([[2.0, a, 0.0, 0.0] for a in range(-3, 4)])
         >>> r = fit_basis(((0, 0, 0, 0), (0, 1, 0, 0)), x, 0.5 + 0.1 * x[:, 1])
-        >>> [round(v, 6) for v in r.coefficients]
+        >>> [round(float(v), 6) for v in r.coefficients]
         [0.5, 0.1]
     """
     basis = tuple(tuple(int(e) for e in m) for m in basis)
