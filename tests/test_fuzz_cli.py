@@ -436,6 +436,7 @@ def _placeholder(action, tmp_path):
         ["--case", "B(30,10-5,5)", "--s-ref-m2", "-1"],
         ["--case", "B(30,10-5,5)", "--elevator-limit-deg", "0"],
         ["--case", "B(30,10-5,5)", "--plot", "{tmp}/g.jpg"],
+        ["--case", "B(30,10-5,5)", "--out", "{tmp}/g.txt"],  # was only refused after the solve
         ["--case", "B(30,10-5,5)", "--model", "nope"],
     ],
 )

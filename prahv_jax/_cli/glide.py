@@ -61,6 +61,8 @@ def run(args) -> dict:
             check_overwrite(path, force=args.force)
     if args.plot is not None and not str(args.plot).lower().endswith(".png"):
         raise PrahvInputError(f"--plot must name a .png file, got {args.plot!r}")
+    if args.out is not None and not str(args.out).lower().endswith(".nc"):
+        raise PrahvInputError(f"--out must name a .nc (NetCDF) file, got {args.out!r}")
 
     if args.model == "paper":
         from .._fit._paper import paper_model
@@ -97,7 +99,8 @@ def run(args) -> dict:
     if args.out is not None:
         from .._trajectory._io import save_trajectory
 
-        save_trajectory(sol, args.out, force=args.force)
+        inputs = {k: v for k, v in vars(args).items() if k not in ("func", "json", "force", "debug")}
+        save_trajectory(sol, args.out, force=args.force, inputs={"command": "prahv glide", **inputs})
         result["out"] = str(args.out)
     if args.plot is not None:
         from ..plotting._glide import plot_glide

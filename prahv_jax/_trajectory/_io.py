@@ -39,13 +39,42 @@ def trajectory_dataset(sol):
         q_max_w_m2=-1.0 if p.q_max is None else p.q_max,
         elevator_limit_rad=-1.0 if p.elevator_limit is None else p.elevator_limit,
     )
+    ds.attrs.update(_provenance(sol))
     return ds
 
 
-def save_trajectory(sol, path, *, force: bool = False):
-    """Write `trajectory_dataset(sol)` to `path` atomically; refuses to overwrite unless `force`."""
+def _provenance(sol) -> dict:
+    """Version, vehicle, bounds and transcription settings that produced `sol` (NetCDF attrs)."""
+    import json
+
+    from .. import __version__
+
+    tr = sol.transcription
+    p = tr.problem
+    veh = p.vehicle
+    settings = {
+        "aero_model": type(veh.aero).__name__, "mass_kg": float(np.asarray(veh.mass)),
+        "s_ref_m2": float(np.asarray(veh.s_ref)), "l_ref_m": float(np.asarray(veh.l_ref)),
+        "atmosphere": type(veh.atmosphere).__name__, "gravity": type(veh.gravity).__name__,
+        "alpha_limit_rad": float(p.alpha_limit), "ceiling_m": float(p.ceiling), "mach_max": float(p.mach_max),
+        "heating_coefficient": float(p.heating_coefficient), "trim_iterations": int(p.trim_iterations),
+        "n_segments": int(tr.n_segments), "intervals_per_segment": int(tr.intervals_per_segment),
+        "steps_per_interval": int(tr.steps_per_interval),
+    }
+    return {"prahv_jax_version": __version__, "creation_settings_json": json.dumps(settings, sort_keys=True)}
+
+
+def save_trajectory(sol, path, *, force: bool = False, inputs: dict | None = None):
+    """Write `trajectory_dataset(sol)` to `path` atomically; refuses to overwrite unless `force`.
+
+    `inputs` (e.g. the CLI arguments) is recorded as the ``creation_inputs_json`` attribute.
+    """
+    import json
+
     check_overwrite(path, force=force)
     ds = trajectory_dataset(sol)
+    if inputs is not None:
+        ds.attrs["creation_inputs_json"] = json.dumps(inputs, sort_keys=True, default=str)
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
     return path
