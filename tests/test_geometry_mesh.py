@@ -87,6 +87,10 @@ def test_tags(coarse):
     tri = np.asarray(coarse.triangles)
     assert np.all(np.abs(tri[tags == FIN_FIXED][..., 1]) < 0.05)
     assert np.all(np.abs(tri[tags == FIN_MOVING][..., 2]) < 0.05)
+    # root caps are hidden: on or just inside the faceted body surface (r <= R2)
+    root = tri[tags == FIN_ROOT]
+    assert np.all(np.hypot(root[..., 1], root[..., 2]) <= P.R2 + 1e-12)
+    assert np.all(np.hypot(root[..., 1], root[..., 2]) >= P.R2 - 0.002)
 
 
 def test_moving_fins_are_rigidly_rotated_about_the_hinge(coarse, coarse_deflected):
