@@ -410,5 +410,8 @@ def glide_lagrangian_gradient(transcription, z, lam, mu, aero_of_p, p) -> tuple[
         f, cc, g = tr.evaluate(z)
         return (f + jnp.dot(lam, cc) + jnp.dot(mu, g)) * (-DIST_SCALE), -f * DIST_SCALE
 
-    (_, path), grad = jax.value_and_grad(lagrangian, has_aux=True)(p)
+    # forward mode: the trim Newton loops and diffrax's stepping are not reverse-differentiable here
+    p = jnp.asarray(p, float)
+    pushfwd = lambda t: jax.jvp(lagrangian, (p,), (t,))  # noqa: E731
+    (_, path), (grad, _) = jax.vmap(pushfwd, out_axes=((None, None), (0, 0)))(jnp.eye(p.shape[0], dtype=p.dtype))
     return path, grad
