@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import constants as c
 from .. import units
-from .._custom_types import Array, ArrayLike, Float
+from .._custom_types import ArrayLike, Float
 from .._errors import PrahvInputError
 from .._validation import check_range
 from ._fins import FIN_MOVING_FLAGS, fin_faces, fin_tags, fins_vertices, hinge_point
