@@ -163,6 +163,19 @@ from ._trajectory._io import save_trajectory as save_trajectory
 
 # --- design -------------------------------------------------------------------------------
 # (design section)
+from ._design._gradients import DESIGN_PARAMETERS as DESIGN_PARAMETERS
+from ._design._gradients import DesignQuantities as DesignQuantities
+from ._design._gradients import design_vector as design_vector
+from ._design._gradients import design_geometry as design_geometry
+from ._design._gradients import design_quantities as design_quantities
+from ._design._gradients import design_jacobian as design_jacobian
+from ._design._gradients import central_difference_jacobian as central_difference_jacobian
+from ._design._nose import minimum_drag_exponent as minimum_drag_exponent
+from ._design._nose import compare_pressure_models as compare_pressure_models
+from ._design._calibrate import recover_geometry as recover_geometry
+from ._design._glide import longer_glide as longer_glide
+from ._design._glide import surrogate_fit as surrogate_fit
+from ._design._glide import glide_lagrangian_gradient as glide_lagrangian_gradient
 
 # --- reproduce ---
 from ._reproduce._pipeline import reproduce as reproduce
