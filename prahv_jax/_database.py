@@ -402,6 +402,8 @@ def run_sweep(
         raise PrahvInputError(f"chunk_size must be >= 1, got {chunk_size}")
     attrs = dict(attrs or {})
     attrs.setdefault("prahv_database_format", FORMAT_VERSION)
+    # JAX's float precision enters the manifest, so a float32 checkpoint never resumes a float64 run.
+    attrs.setdefault("compute_dtype", jnp.dtype(jnp.result_type(float)).name)
     out_path = Path(path) if path is not None else None
     mat = Path(mat_path) if mat_path is not None else None
     for p in (out_path, mat):
