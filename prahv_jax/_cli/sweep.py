@@ -96,6 +96,7 @@ def run(args) -> dict:
     attrs["creation_inputs"] = {
         "grid": args.grid, "model": args.model, "resolution": args.resolution, "cp_model": args.cp_model,
         "x_cg": args.x_cg, "chunk_size": args.chunk_size,
+        "precision": "float32" if getattr(args, "float32", False) else "float64",
     }
     report: dict = {}
     run_sweep(
