@@ -69,12 +69,12 @@ def test_sweep_paper_model_then_fit(capsys, tmp_path):
 def test_sweep_panel_custom_ranges_and_fit_auto(capsys, tmp_path):
     db = tmp_path / "panel.nc"
     code, out, err = _run(
-        capsys, "sweep", "--mach", "4:12:4", "--alpha-deg", "-4:4:2", "--elevator-deg", "-10,0,10", "--altitude-km",
+        capsys, "sweep", "--mach", "4:12:4", "--alpha-deg", "-4:4:2", "--elevator-deg", "-10,-5,0,5,10", "--altitude-km",
         "20,40", "--resolution", "coarse", "--out", str(db), "--json",
     )
     assert code == 0, err
     r = json.loads(out)
-    assert r["conditions"] == 3 * 5 * 3 * 2 and r["triangles"] > 1000
+    assert r["conditions"] == 3 * 5 * 5 * 2 and r["triangles"] > 1000
     ds = load_database(db)
     assert_allclose(ds["mach"].values, [4.0, 8.0, 12.0], rtol=0)
     # Acceptance: a sweep value at a grid point equals a direct `prahv aero` evaluation to 1e-9.
@@ -91,6 +91,7 @@ def test_sweep_panel_custom_ranges_and_fit_auto(capsys, tmp_path):
     f = json.loads(out)
     assert all(np.isfinite(f[k]["rms_residual"]) for k in ("CL", "CD", "Cm"))
     assert all(f[k]["r2"] > 0.98 for k in ("CL", "CD", "Cm"))
+    assert all(0.0 < f["rms_ratio_to_paper"][k] < 1.0 for k in ("CL", "CD", "Cm"))
 
 
 def test_fit_plots(capsys, tmp_path):

@@ -22,7 +22,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> dict:
-    """Fit; returns per coefficient: terms, coefficients, r2, f_statistic, p_value, error_variance, rms."""
+    """Fit; returns per coefficient: terms, coefficients, r2, f_statistic, p_value, error_variance, rms.
+
+    With ``--basis auto`` also ``paper_rms_residual`` and ``rms_ratio_to_paper`` (auto / paper RMS).
+    """
     from .._database import load_database
     from .._fit._least_squares import fit_database
     from .._validation import check_range
@@ -33,6 +36,10 @@ def run(args) -> dict:
     out: dict = {"database": str(args.database), "basis": args.basis, "S_ref_m2": fitted.model.s_ref, "L_ref_m": fitted.model.l_ref}
     out.update(fitted.as_dict())
     out["rms_residual"] = {k: f.rms_residual for k, f in fitted.fits.items()}
+    if args.basis == "auto":  # how much the cross-validated basis lowers the residual against Eq. 8's form
+        paper = fit_database(ds, basis="paper")
+        out["paper_rms_residual"] = {k: f.rms_residual for k, f in paper.fits.items()}
+        out["rms_ratio_to_paper"] = {k: fitted.fits[k].rms_residual / paper.fits[k].rms_residual for k in fitted.fits}
     if args.plot is not None:
         from ..plotting._database import plot_database_figures
 
