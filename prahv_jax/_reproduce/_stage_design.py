@@ -71,7 +71,7 @@ def stage_design(ctx: Context) -> None:
             png = None
             if plot is not None:
                 try:
-                    png = plot(ctx.path("figures/design_nose_exponent.png"), studies, force=True)
+                    png = plot(studies, ctx.path("figures/design_nose_exponent.png"), force=True)
                 except Exception:  # noqa: BLE001 - fall back to the report's own figure
                     png = None
             if png is None:
@@ -89,16 +89,33 @@ def stage_design(ctx: Context) -> None:
             sec.table(["coefficient", "RMS mismatch before (paper refs)", "RMS mismatch after", "verdict"], rows,
                       caption="Recovering the paper's unpublished geometry: panel model fitted to Eq. 9")
             init = r.get("initial_parameters", {})
-            rows = [[k, init.get(k), v, (r.get("plausibility") or {}).get(k, "")] for k, v in r["parameters"].items()]
+            plaus = r.get("plausibility") or {}
+            rows = [[k, init.get(k), v, plaus.get(k, "") if isinstance(plaus, dict) else ""] for k, v in r["parameters"].items()]
             sec.table(["parameter", "project default", "recovered", "plausibility"], rows, caption="Recovered geometry parameters")
+            if isinstance(plaus, str):
+                sec.text(plaus)
+            plot = _optional("..plotting._design", "plot_calibration")
+            if plot is not None:
+                png = plot(r, ctx.path("figures/design_calibration.png"), force=True)
+                ctx.add_figure(sec, png, "Geometry recovery: RMS mismatch to Eq. 9 before and after the fit, and the cost history")
         except Exception as exc:  # noqa: BLE001
             errors.append(f"geometry recovery: {one_line(exc)}")
-    glide = _optional(".._design._glide", "longer_glide") or _optional(".._design._glide", "optimise_glide")
+    glide = _optional(".._design._glide", "longer_glide")
     if glide is not None:
         try:
             r = glide(quick=quick)
-            sec.table(["quantity", "value"], [[k, v] for k, v in r.items() if isinstance(v, (int, float, str))],
-                      caption="A longer glide: B(30,10-5,5) path length over fin size and nose exponent")
+            b, o = r.get("baseline", {}), r.get("optimum", {})
+            rows = [["path length [km]", b.get("path_km"), o.get("path_km")]]
+            for k in sorted(set(b.get("design", {})) | set(o.get("design", {}))) if isinstance(b.get("design"), dict) else []:
+                rows.append([k, b["design"].get(k), o.get("design", {}).get(k)])
+            sec.table(["quantity", "baseline", "optimum"], rows,
+                      caption="A longer glide: B(30,10-5,5) energy-state path length over nose exponent and fin size")
+            sec.text(f"Gain {r.get('gain_percent', float('nan')):.3g}% (converged: {r.get('converged')}); gradient against central "
+                     f"differences: relative error {r.get('gradient_fd_rel_error', float('nan')):.2g}. {r.get('method', '') or r.get('note', '')}")
+            plot = _optional("..plotting._design", "plot_glide")
+            if plot is not None:
+                png = plot(r, ctx.path("figures/design_longer_glide.png"), force=True)
+                ctx.add_figure(sec, png, "Longer glide: path-length history and trimmed alpha/elevator of the baseline and the optimum")
         except Exception as exc:  # noqa: BLE001
             errors.append(f"longer glide: {one_line(exc)}")
     if compare is None and recover is None and glide is None:
