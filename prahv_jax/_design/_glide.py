@@ -73,7 +73,7 @@ GLIDE_BOUNDS: dict[str, tuple[float, float]] = {
     "fin_span": (0.35, 0.9),
 }
 """Bounds of the glide design variables [-, m] (plausible Iskander-like fins)."""
-GLIDE_ELEVATOR_LIMIT_DEG: float = 20.0
+GLIDE_ELEVATOR_LIMIT_DEG: float = c.DESIGN_ELEVATOR_LIMIT_DEG
 """Largest |trim elevator| allowed over the alpha range used [deg] (issue 9)."""
 GLIDE_ALPHA_MAX_DEG: float = 10.0
 """Angle-of-attack bound of the glide [deg] (paper Eq. 13)."""

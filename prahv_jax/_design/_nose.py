@@ -39,9 +39,9 @@ from .._geometry._parameters import GeometryParams
 from .._validation import check_range
 from ._gradients import central_difference_jacobian, panel_model_of, relative_error
 
-MASON_LEE_EXPONENT: float = 0.69
+MASON_LEE_EXPONENT: float = c.MASON_LEE_MIN_DRAG_EXPONENT
 """Minimum-drag exponent of power-law bodies above Mach 4 (Mason & Lee 1994) [-]."""
-NACA_EXPONENT: float = 0.75
+NACA_EXPONENT: float = c.NACA_POWER_LAW_EXPONENT
 """Exponent of the NACA power-law tests (Eggers, Resnikoff & Dennis 1957) [-]."""
 NEWTONIAN_SLENDER_EXPONENT: float = 2.0 / 3.0
 """Newtonian slender-body minimum-drag exponent of a sharp power-law body [-]."""
