@@ -178,3 +178,13 @@ PAPER_GLIDE_ALPHA_LIMIT_DEG: float = 10.0
 """|alpha| bound of the glide problem [deg] (paper: alpha = -10 ~ 10 deg)."""
 PAPER_GLIDE_MACH_MAX: float = 10.0
 """Upper speed bound as local Mach number [-] (paper: v = v_f ~ 10 Mach)."""
+
+# --- Design studies (issue 9; design helper, prahv_jax/_design/) ------------------------------
+MASON_LEE_MIN_DRAG_EXPONENT: float = 0.69
+"""Minimum-drag exponent of power-law bodies above Mach 4 [-] (Mason & Lee, J. Spacecraft
+Rockets 31(3), 1994; REFERENCES.md)."""
+NACA_POWER_LAW_EXPONENT: float = 0.75
+"""Exponent of the NACA power-law nose tests [-] (Eggers, Resnikoff & Dennis, NACA TR-1306, 1957)."""
+DESIGN_ELEVATOR_LIMIT_DEG: float = 20.0
+"""Largest |trim elevator| a design may need over the glide's alpha range [deg] (issue 9, study 4;
+the paper data set's elevator range)."""
