@@ -56,6 +56,19 @@ def _write_netcdf(path, trajectories: dict, attrs: dict) -> None:
         ds.to_netcdf(tmp, engine="h5netcdf")
 
 
+def _plot(path, trajectories: dict, sols: dict, *, title: str, q_max: float | None = None):
+    """Fig. 12/13 with the trajectory helper's plot (nodes, intervals, re-simulation), else the report's own."""
+    from ._figures import plot_glide_cases
+
+    try:
+        from ..plotting._glide import plot_glide
+
+        labels = list(trajectories)
+        return plot_glide([sols[k] for k in labels], path, labels=labels, force=True, title=title)
+    except Exception:  # noqa: BLE001 - fall back to the report's own figure
+        return plot_glide_cases(path, trajectories, title=title, q_max=q_max)
+
+
 def stage_glide(ctx: Context) -> None:
     """Solve every Table 3 case on the paper model (and the heating-constrained case), write Figs. 12-13.
 
@@ -66,8 +79,6 @@ def stage_glide(ctx: Context) -> None:
     from .._fit._paper import paper_model
     from .._trajectory._glide import solve_glide
     from .._trajectory._problem import glide_problem, parse_case
-    from ._figures import plot_glide_cases
-
     s = ctx.settings
     sec = ctx.report.section("Glide trajectories: Table 3, Figs. 12 and 13")
     sec.text(
@@ -79,19 +90,23 @@ def stage_glide(ctx: Context) -> None:
         "PCHIP-interpolated alpha and an adaptive Dopri8 solver (rtol 1e-10), like the paper's ode45 check. The paper prints the "
         "boundary values only (its Figs. 12-13 are missing), so the verdicts check the paper's claims: converged, boundary "
         "values met by the re-simulation, heating limit respected."
+        + (f" Each case is also solved with an elevator limit |elevator| <= {s.glide_elevator_limit_deg:g} deg."
+           if s.glide_elevator_limit_deg else "")
         + (" Quick mode: one case only, small settings." if s.quick else "")
     )
     aero = paper_model()
-    cases = [(name, None) for name in s.glide_cases]
+    cases = [(name, None, None) for name in s.glide_cases]
     if s.glide_heating_case:
-        cases.append((s.glide_heating_case, c.PAPER_GLIDE_QMAX_W_M2))
+        cases.append((s.glide_heating_case, c.PAPER_GLIDE_QMAX_W_M2, None))
+    if s.glide_elevator_limit_deg:
+        cases += [(name, q, s.glide_elevator_limit_deg) for name, q, _ in list(cases)]
     rows, trajectories, sols, failures = [], {}, {}, []
-    for name, q_max in cases:
-        label = name + (f", Q_max {q_max:.3g} W/m^2" if q_max else "")
+    for name, q_max, lim in cases:
+        label = name + (f", Q_max {q_max:.3g} W/m^2" if q_max else "") + (f", |elevator| <= {lim:g} deg" if lim else "")
         b = parse_case(name)
         t0 = time.perf_counter()
         try:
-            prob = glide_problem(aero, name, q_max_w_m2=q_max)
+            prob = glide_problem(aero, name, q_max_w_m2=q_max, elevator_limit_deg=lim)
             sol = solve_glide(prob, n_segments=s.glide_segments, intervals_per_segment=s.glide_intervals, steps_per_interval=s.glide_steps)
         except Exception as exc:  # noqa: BLE001 - one case failing must not lose the others
             msg = one_line(exc)
@@ -120,8 +135,9 @@ def stage_glide(ctx: Context) -> None:
                "peak heating [W/m^2]", "peak |elevator| [deg]", "re-sim end error [-]", "iterations", "compile + solve [s]", "verdict"],
               rows, caption="Table 3: boundary values (paper) and the project's optima")
     hc = s.glide_heating_case
-    if hc and hc in {k for k in sols} and any(k.startswith(hc + ",") for k in sols):
-        free, lim = sols[hc], next(v for k, v in sols.items() if k.startswith(hc + ","))
+    q_label = f"{hc}, Q_max {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2" if hc else None
+    if hc and hc in sols and q_label in sols:
+        free, lim = sols[hc], sols[q_label]
         ok = lim.range < free.range and lim.final_time < free.final_time
         sec.text(
             f"Heating constraint on {hc}: peak heating {free.peak_heating:.3g} -> {lim.peak_heating:.3g} W/m^2, range "
@@ -136,18 +152,18 @@ def stage_glide(ctx: Context) -> None:
                                           "segments": s.glide_segments, "intervals_per_segment": s.glide_intervals,
                                           "steps_per_interval": s.glide_steps, "quick": int(s.quick)})
         ctx.add_file(nc, f"glide trajectories (NetCDF), dims case x point, {len(trajectories)} cases")
-        free = {k: v for k, v in trajectories.items() if "Q_max" not in k}
+        free = {k: v for k, v in trajectories.items() if "Q_max" not in k and "elevator" not in k}
         if free:
-            png = plot_glide_cases(ctx.path("figures/fig12_glide_cases.png"), free,
-                                   title="Fig. 12: optimal glides without heating constraint (paper Eq. 9 model)")
+            png = _plot(ctx.path("figures/fig12_glide_cases.png"), free, sols,
+                        title="Fig. 12: optimal glides without heating constraint (paper Eq. 9 model)")
             ctx.add_figure(sec, png, "Fig. 12: h, v, gamma, alpha (spline nodes as circles), trim elevator and Eq. 10 heating "
                            "against time for the Table 3 cases; dotted: re-simulation with PCHIP alpha")
         if hc:
-            pair = {k: v for k, v in trajectories.items() if k.startswith(hc)}
-            if len(pair) >= 1 and any("Q_max" in k for k in pair):
-                png = plot_glide_cases(ctx.path("figures/fig13_glide_heating_constrained.png"), pair,
-                                       title=f"Fig. 13: {hc} with and without Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2",
-                                       q_max=c.PAPER_GLIDE_QMAX_W_M2)
+            pair = {k: v for k, v in trajectories.items() if k in (hc, q_label)}
+            if q_label in pair:
+                png = _plot(ctx.path("figures/fig13_glide_heating_constrained.png"), pair, sols,
+                            title=f"Fig. 13: {hc} with and without Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2",
+                            q_max=c.PAPER_GLIDE_QMAX_W_M2)
                 ctx.add_figure(sec, png, f"Fig. 13: {hc} with the heating limit Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2 "
                                "(red dashed) against the unconstrained optimum")
     ctx.results["glide"] = {k: {"converged": v.converged, "t_f": v.final_time, "range_km": v.range / units.KM,
