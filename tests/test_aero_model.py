@@ -179,6 +179,14 @@ def test_gradients_match_central_differences(vehicle):
             assert_allclose(j[:, i], fd, rtol=1e-5, atol=1e-9, err_msg=f"input {i} at {x0}")
 
 
+def test_gradients_finite_at_symmetric_condition(vehicle):
+    # alpha = elevator = 0: the cylinder panels are exactly tangent (sin(delta) = 0), the kink of
+    # the leeward cut-off and of the Dahlem-Buck bound; the derivatives must still be finite.
+    jac = jax.jit(jax.jacfwd(lambda x: jnp.stack(list(vehicle.coefficients(*x).__dict__.values()))))
+    for x in ([10.0, 0.0, 0.0, 30e3], [1.5, 0.0, 0.0, 0.0], [30.0, 0.0, 0.0, 86e3]):
+        assert np.all(np.isfinite(jac(jnp.array(x))))
+
+
 @pytest.mark.slow
 def test_gradient_wrt_geometry_parameters():
     def cl_cm(params):
