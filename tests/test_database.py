@@ -142,6 +142,27 @@ def test_resume_after_interruption_is_identical(tmp_path):
     assert not (tmp_path / "db.nc.partial").exists()
 
 
+def test_damaged_chunk_is_recomputed(tmp_path):
+    base = model_chunk_evaluator(paper_model())
+    g = grid_by_name("coarse")
+    ref = run_sweep(base, g, progress=False)
+    calls = []
+
+    def failing(m, a, d, h):
+        if len(calls) == 2:
+            raise _Interrupt
+        calls.append(1)
+        return base(m, a, d, h)
+
+    with pytest.raises(_Interrupt):
+        run_sweep(failing, g, path=tmp_path / "db.nc", progress=False)
+    (tmp_path / "db.nc.partial" / "chunk_00001.npz").write_bytes(b"truncated")
+    report = {}
+    ds = run_sweep(base, g, path=tmp_path / "db.nc", progress=False, report=report)
+    assert report["chunks_resumed"] == 1
+    xr.testing.assert_identical(ds, ref)
+
+
 def test_checkpoint_of_other_inputs_is_refused(tmp_path):
     base = model_chunk_evaluator(paper_model())
     g = grid_by_name("coarse")
