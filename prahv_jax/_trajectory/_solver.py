@@ -263,15 +263,19 @@ def interior_point(
             finite = jnp.isfinite(th) & jnp.isfinite(ph) & ok_s
             return jnp.where(finite, th, jnp.inf), jnp.where(finite, ph, jnp.inf)
 
-        def acceptable(a):
-            th, ph = measures(z + a * dz, s + a * ds)
+        def accept_point(zt, sst, a):
+            th, ph = measures(zt, sst)
             in_filter = jnp.any((th >= f_theta) & (ph >= f_phi))
             switching = (dphi < 0) & (a * (-dphi) ** 2.3 > theta0**1.1)
             armijo = ph <= phi0 + eta * a * dphi
             ftype = switching & (theta0 <= theta_min)
             suff = (th <= (1.0 - g_th) * theta0) | (ph <= phi0 - g_ph * theta0)
             ok = (~in_filter) & jnp.where(ftype, armijo, suff) & jnp.isfinite(th)
-            return ok, ftype & armijo
+            return ok, ftype & armijo, th
+
+        def acceptable(a):
+            ok, ft, _ = accept_point(z + a * dz, s + a * ds, a)
+            return ok, ft
 
         def ls_cond(carry):
             a, it, ok, _ = carry
@@ -283,8 +287,32 @@ def interior_point(
             ok, ft = acceptable(a_try)
             return a_try, it + 1, ok, ft
 
-        ok1, ft1 = acceptable(a_p)
-        alpha, _, ok, was_f = jax.lax.while_loop(ls_cond, ls_body, (a_p, 0, ok1, ft1))
+        ok1, ft1, th1 = accept_point(z + a_p * dz, s + a_p * ds, a_p)
+
+        # second-order correction (Waechter & Biegler 2006, sec. 2.4) against the Maratos effect
+        def soc(_):
+            zt, sst = z + a_p * dz, s + a_p * ds
+            _, ct, gt = values(zt)
+            c_soc = a_p * c + ct
+            rg_soc = a_p * rg + (gt + sst)
+            rhs_soc = jnp.concatenate([-rd - jg.T @ (sigma * rg_soc - rs / s), -c_soc])
+            _, sol_soc, _ = newton(w, jc, delta, delta_c, rhs_soc)
+            dz_s = sol_soc[:n]
+            ds_s = -rg_soc - jg @ dz_s
+            a_s = max_step(s, ds_s)
+            ok_s, ft_s, _ = accept_point(z + a_s * dz_s, s + a_s * ds_s, a_s)
+            ok_s = ok_s & (a_s >= 0.99 * a_p)
+            return ok_s, ft_s, dz_s, ds_s, a_s
+
+        def no_soc(_):
+            return jnp.array(False), jnp.array(False), dz, ds, a_p
+
+        use_soc = (~ok1) & (th1 >= theta0)
+        ok_soc, ft_soc, dz_soc, ds_soc, a_soc = jax.lax.cond(use_soc, soc, no_soc, None)
+        alpha, _, ok, was_f = jax.lax.while_loop(ls_cond, ls_body, (a_p, 0, ok1 | ok_soc, jnp.where(ok_soc, ft_soc, ft1)))
+        dz = jnp.where(ok_soc, dz_soc, dz)
+        ds = jnp.where(ok_soc, ds_soc, ds)
+        alpha = jnp.where(ok_soc, a_soc, alpha)
         alpha = jnp.where(ok, alpha, a_p * 0.5**opt.max_backtracks)
         # augment the filter unless this was an f-type (Armijo) step
         add = ~was_f

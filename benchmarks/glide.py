@@ -1,0 +1,57 @@
+"""Solve time of each Table 3 glide case (paper model), compile and solve timed apart.
+
+``python benchmarks/glide.py [--cases all|B(30,10-5,5),...] [--elevator-limit-deg 20] [--segments 10 --nodes 41 --steps 4]``
+
+One JSON line per case: compile_seconds (tracing + XLA of the whole interior-point loop, one
+program), solve_seconds (the compiled solve, block_until_ready), iterations and the optimum.
+JAX's persistent compilation cache is disabled here unless ``--cache`` is given, so compile
+times are cold.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+
+def main(argv=None):
+    """Run the benchmark and print one JSON line per case."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default="all")
+    ap.add_argument("--elevator-limit-deg", type=float, default=None)
+    ap.add_argument("--segments", type=int, default=10)
+    ap.add_argument("--nodes", type=int, default=41)
+    ap.add_argument("--steps", type=int, default=4)
+    ap.add_argument("--cache", action="store_true", help="use the persistent compilation cache")
+    args = ap.parse_args(argv)
+
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    from prahv_jax import constants as c
+    from prahv_jax import paper_model
+    from prahv_jax._trajectory._glide import enable_compilation_cache, solution_summary, solve_glide
+    from prahv_jax._trajectory._problem import TABLE3_CASES, glide_problem
+
+    if args.cache:
+        enable_compilation_cache()
+    if args.cases == "all":
+        cases = [(n, None) for n in TABLE3_CASES] + [("B(50,10-5,3)", c.PAPER_GLIDE_QMAX_W_M2)]
+    else:
+        cases = [(n.strip(), None) for n in args.cases.split(";")]
+    for name, q in cases:
+        prob = glide_problem(paper_model(), name, q_max_w_m2=q, elevator_limit_deg=args.elevator_limit_deg)
+        sol = solve_glide(prob, n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)
+        s = solution_summary(sol)
+        print(json.dumps({"benchmark": "glide", "case": name, "q_max_w_m2": q, "elevator_limit_deg": args.elevator_limit_deg,
+                          "segments": args.segments, "nodes": args.nodes, "steps": args.steps,
+                          **{k: s[k] for k in ("converged", "iterations", "compile_seconds", "solve_seconds", "final_time_s",
+                                                "path_length_m", "range_m", "peak_heating_w_m2", "max_constraint_violation")}}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
