@@ -18,6 +18,11 @@ Entry points:
   (Mach, alpha, elevator), and base drag and friction (which alone depend on altitude) once per
   (Mach, altitude). Call it chunk by chunk (e.g. one Mach value at a time) for very large grids.
 
+Memory: the condition batch of one call is processed in chunks sized from `max_memory_bytes`
+and the triangle count. An outer `jax.vmap` over `coefficients` turns the chunked loop into one
+batched computation of (vmapped size x triangles) numbers, so for large batches pass the
+conditions as arrays (or use `panel_grid`) instead of vmapping.
+
 Conventions: SI and radians; body frame of `prahv_jax._geometry._mesh` (x aft from the nose
 tip, z up); Cm = M / (qbar S_ref L_ref) about (x_cg, 0, z_cg), nose-up positive. Defaults:
 S_ref = pi R_max^2 (largest body cross-section), L_ref = body length, x_cg = 0.7 of the body
