@@ -38,8 +38,8 @@ class PanelSet(eqx.Module):
     Attributes:
         nx: x component of the outward unit normal [-].
         nz: z component of the outward unit normal [-].
-        weights: reduction matrix W [1/m^0 for force columns, 1 for moment]: columns give
-            (C_x, C_z, C_m) per unit Cp; area already divided by S_ref (and L_ref).
+        weights: reduction matrix W [-]: its columns give (C_x, C_z, C_m) per unit Cp of each
+            triangle (area [m^2] divided by S_ref [m^2], moment arm [m] divided by L_ref [m]).
     """
 
     nx: Float[Array, " tri"]
