@@ -87,3 +87,43 @@ def test_central_difference_helper_on_an_analytic_function():
     exact = np.array([[np.cos(0.3) * 2.0, np.sin(0.3)], [0.0, 12.0]])
     assert_allclose(central_difference_jacobian(f, x, 1e-5), exact, rtol=1e-9, atol=1e-12)
     assert relative_error(np.array([1.0, 2.02]), np.array([1.0, 2.0])) == pytest.approx(0.01)
+
+
+@pytest.mark.slow
+def test_glide_lagrangian_gradient_matches_central_differences():
+    """dL/dp at fixed (z, lam, mu) -- the envelope-theorem gradient of a solved glide -- against FD.
+
+    The aero model depends on p by scaling the paper model's CL and CD coefficients, so the check
+    exercises the transcription (diffrax shooting, trim inside the dynamics) without the panel
+    engine, whose own gradients are checked above.
+    """
+    import equinox as eqx
+
+    from prahv_jax import paper_model
+    from prahv_jax._design._glide import glide_lagrangian_gradient
+    from prahv_jax._trajectory._problem import glide_problem
+    from prahv_jax._trajectory._transcription import DIST_SCALE, Transcription
+
+    base = paper_model()
+
+    def aero_of_p(p):
+        return eqx.tree_at(lambda m: (m.coef_cl, m.coef_cd), base, (base.coef_cl * p[0], base.coef_cd * p[1]))
+
+    tr = Transcription(glide_problem(base, "B(30,10-5,5)"), n_segments=2, intervals_per_segment=1, steps_per_interval=2)
+    z = tr.initial_guess()
+    rng = np.random.default_rng(0)
+    lam = jnp.asarray(rng.normal(size=tr.n_eq))
+    mu = jnp.asarray(rng.uniform(0.0, 1.0, size=tr.n_ineq))
+    p0 = jnp.array([1.0, 1.0])
+    path, grad = glide_lagrangian_gradient(tr, z, lam, mu, aero_of_p, p0)
+
+    @jax.jit
+    def lag(p):
+        t = eqx.tree_at(lambda t: t.problem.vehicle.aero, tr, aero_of_p(p))
+        f, c, g = t.evaluate(z)
+        return (f + lam @ c + mu @ g) * (-DIST_SCALE)
+
+    fd = central_difference_jacobian(lambda p: lag(jnp.asarray(p)), np.asarray(p0), 1e-6)[0]
+    assert np.all(np.isfinite(np.asarray(grad)))
+    assert_allclose(grad, fd, rtol=1e-6)
+    assert float(path) > 0

@@ -415,3 +415,60 @@ def glide_lagrangian_gradient(transcription, z, lam, mu, aero_of_p, p) -> tuple[
     pushfwd = lambda t: jax.jvp(lagrangian, (p,), (t,))  # noqa: E731
     (_, path), (grad, _) = jax.vmap(pushfwd, out_axes=((None, None), (0, 0)))(jnp.eye(p.shape[0], dtype=p.dtype))
     return path, grad
+
+
+def optimal_glide_path(
+    p,
+    *,
+    case: str = "B(30,10-5,5)",
+    n_segments: int = 6,
+    intervals_per_segment: int = 2,
+    steps_per_interval: int = 3,
+    max_iterations: int = 300,
+    warm_start=None,
+) -> dict:
+    """Solve the glide optimum of design p = [n, root chord [m], span [m]] on its panel surrogate.
+
+    The design's panel model (very coarse test mesh) is refitted in the paper's Eq. 8 form
+    (`surrogate_fit`), the glide (paper Eq. 13, `_trajectory`) is solved by the interior-point
+    multiple-shooting optimiser, and dJ*/dp follows from `glide_lagrangian_gradient`.
+
+    Args:
+        p: design vector.
+        case: glide case name.
+        n_segments, intervals_per_segment, steps_per_interval: transcription sizes (static).
+        max_iterations: interior-point iteration cap.
+        warm_start: ``(z, lam, mu)`` of a previous solve, or None.
+
+    Returns:
+        dict with ``path_km``, ``gradient_km`` (dJ*/dp [km per unit p]), ``converged``,
+        ``iterations``, ``violation`` and the solution ``z``, ``lam``, ``mu``.
+
+    Example:
+        >>> r = optimal_glide_path([0.75, 1.0, 0.55])  # doctest: +SKIP
+    """
+    from .._trajectory._problem import glide_problem
+    from .._trajectory._solver import SolverOptions
+    from .._trajectory._transcription import Transcription
+
+    p = jnp.asarray(p, float)
+    aero_of_p = lambda pp: surrogate_fit(glide_geometry(pp))  # noqa: E731
+    tr = Transcription(glide_problem(aero_of_p(p), case), n_segments=n_segments,
+                       intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
+    if warm_start is None:
+        z0, lam0, mu0 = tr.initial_guess(), jnp.zeros(tr.n_eq), jnp.ones(tr.n_ineq)
+    else:
+        z0, lam0, mu0 = (jnp.asarray(v) for v in warm_start)
+    r = _solve_glide(tr, z0, lam0, mu0, SolverOptions(max_iterations=max_iterations))
+    path, grad = glide_lagrangian_gradient(tr, r.z, r.lam, r.mu, aero_of_p, p)
+    return {"path_km": float(path) / units.KM, "gradient_km": np.asarray(grad) / units.KM,
+            "converged": bool(r.converged), "iterations": int(r.iterations), "violation": float(r.violation),
+            "z": np.asarray(r.z), "lam": np.asarray(r.lam), "mu": np.asarray(r.mu)}
+
+
+@eqx.filter_jit
+def _solve_glide(tr, z0, lam0, mu0, options):
+    from .._trajectory._solver import interior_point
+
+    return interior_point(tr.evaluate, tr.derivatives, z0, n_eq=tr.n_eq, n_ineq=tr.n_ineq, lam0=lam0, mu0=mu0,
+                          options=options)

@@ -144,6 +144,6 @@ def plot_glide(result: dict, path: str | os.PathLike, *, force: bool = False) ->
     ax2.set_xlabel("Mach number along the glide [-]")
     ax2.set_ylabel("angle [deg]")
     ax2.set_title("Max-trimmed-L/D alpha and its trim elevator per station")
-    ax2.legend(fontsize=7)
+    ax2.legend(fontsize=7, loc="center", bbox_to_anchor=(0.5, 0.6), ncol=2)
     ax2.grid(alpha=0.3)
     return _save(plt, fig, path, force)
