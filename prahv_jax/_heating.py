@@ -38,6 +38,13 @@ def _safe_sqrt(x: Float[ArrayLike, "*batch"]) -> Float[Array, "*batch"]:
     return jnp.where(ok, jnp.sqrt(jnp.where(ok, x, 1.0)), 0.0)
 
 
+@eqx.filter_jit
+def _state(atm: AbstractAtmosphere, h):
+    """(density [kg/m^3], speed of sound [m/s], temperature [K]) as one compiled call."""
+    st = atm(h)
+    return st.density, st.speed_of_sound, st.temperature
+
+
 def _check_flight(altitude, speed) -> None:
     """Host-side boundary check (skipped under a trace): finite altitude, finite speed >= 0."""
     check_range("altitude", altitude, -np.inf, np.inf, unit="m")
@@ -96,7 +103,7 @@ def paper_heating_rate(
     """
     _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
-    return heating_rate_from_density(atm(altitude).density, speed, coefficient=coefficient)
+    return heating_rate_from_density(_state(atm, altitude)[0], speed, coefficient=coefficient)
 
 
 def sutton_graves_heating_rate(
@@ -128,12 +135,12 @@ def sutton_graves_heating_rate(
     check_positive("nose_radius", nose_radius, unit="m")
     _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
-    state = atm(altitude)
+    density, _, temperature = _state(atm, altitude)
     v = jnp.asarray(speed)
-    q = c.SUTTON_GRAVES_K * _safe_sqrt(state.density / nose_radius) * v**3
+    q = c.SUTTON_GRAVES_K * _safe_sqrt(density / nose_radius) * v**3
     if wall_temperature is not None:
         cp = c.GAMMA_AIR * c.R_AIR / (c.GAMMA_AIR - 1.0)
-        h0 = cp * state.temperature + 0.5 * v**2
+        h0 = cp * temperature + 0.5 * v**2
         q = q * (1.0 - cp * wall_temperature / h0)
     return q
 
@@ -153,12 +160,6 @@ def sutton_graves_coefficient(nose_radius: float = c.PAPER_RN_M) -> float:
     """
     check_positive("nose_radius", nose_radius, unit="m")
     return float(c.SUTTON_GRAVES_K / np.sqrt(nose_radius))
-
-
-@eqx.filter_jit
-def _state(atm: AbstractAtmosphere, h):
-    st = atm(h)
-    return st.density, st.speed_of_sound, st.temperature
 
 
 class FlightCorridor(eqx.Module):
@@ -298,8 +299,8 @@ def heating_map(
         (5, 4)
     """
     atm = US1976() if atmosphere is None else atmosphere
-    state = atm(jnp.asarray(altitude))
-    v = state.speed_of_sound[:, None] * jnp.asarray(mach)[None, :]
-    return heating_rate_from_density(state.density[:, None], v, coefficient=coefficient)
+    density, sound, _ = _state(atm, jnp.asarray(altitude))
+    v = sound[:, None] * jnp.asarray(mach)[None, :]
+    return heating_rate_from_density(density[:, None], v, coefficient=coefficient)
 
 
