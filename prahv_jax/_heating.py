@@ -19,7 +19,6 @@ values and gradients stay finite even at zero density.
 from __future__ import annotations
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 
