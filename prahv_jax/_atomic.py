@@ -17,12 +17,25 @@ def check_overwrite(path: str | os.PathLike, *, force: bool) -> Path:
     """Refuse to overwrite an existing file unless `force` is set.
 
     Raises:
-        PrahvInputError: `path` exists and `force` is False.
+        PrahvInputError: `path` exists and `force` is False, or `path` is a folder or lies
+            under a file (so it could never be written).
     """
     p = Path(path)
+    _check_writable_location(p)
     if p.exists() and not force:
         raise PrahvInputError(f"{p} already exists; pass --force (force=True) to overwrite it")
     return p
+
+
+def _check_writable_location(target: Path) -> None:
+    """Refuse, before any long work, a target that is a folder or lies under a file."""
+    if target.is_dir():
+        raise PrahvInputError(f"cannot write {target}: it is a folder (give a file name)")
+    for parent in target.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise PrahvInputError(f"cannot write {target}: {parent} is a file, not a folder")
+            return
 
 
 @contextlib.contextmanager
@@ -34,13 +47,7 @@ def atomic_path(path: str | os.PathLike):
         ...     dataset.to_netcdf(tmp)
     """
     target = Path(path)
-    if target.is_dir():
-        raise PrahvInputError(f"cannot write {target}: it is a folder (give a file name)")
-    for parent in target.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise PrahvInputError(f"cannot write {target}: {parent} is a file, not a folder")
-            break
+    _check_writable_location(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + target.suffix, dir=target.parent)

@@ -450,6 +450,35 @@ def test_glide_bad_arguments_fail_fast(argv, tmp_path):
     assert time.perf_counter() - t0 < 30.0
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["design", "nose-exponent", "--mach", "1"],
+        ["design", "nose-exponent", "--altitude-km", "100"],
+        ["design", "nose-exponent", "--initial", "0.3"],
+        ["design", "nose-exponent", "--plot", "x.jpg"],
+        ["design", "calibrate", "--max-iterations", "0"],
+        ["design", "glide", "--stations", "1"],
+        ["design", "glide", "--stability-bound", "nan"],
+        ["design", "glide", "--plot", "{tmp}/file/x.png"],
+        ["reproduce", "--out", "{tmp}/new", "--stages", "foo"],
+        ["reproduce", "--out", "{tmp}/file"],
+        ["reproduce", "--out", "{tmp}/file/sub", "--stages", "mesh"],
+        ["reproduce", "--out", "{tmp}"],  # not empty
+    ],
+)
+def test_design_and_reproduce_bad_arguments_fail_fast(argv, tmp_path):
+    names = _subparsers()
+    if argv[0] not in names:
+        pytest.skip(f"prahv {argv[0]} not available yet")
+    (tmp_path / "file").write_text("x")
+    t0 = time.perf_counter()
+    r = run_cli([*[a.replace("{tmp}", str(tmp_path)) for a in argv], "--json"])
+    assert_clean(r)
+    assert r.rc == 2, r
+    assert time.perf_counter() - t0 < 30.0
+
+
 # --- outputs are never overwritten without --force -----------------------------------------------
 
 

@@ -48,6 +48,11 @@ def _check_out(out: Path, force: bool) -> None:
         raise PrahvInputError(f"--out {out} exists and is not a folder")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise PrahvInputError(f"--out {out} is not empty; pass --force (force=True) to overwrite its files, or choose another folder")
+    for parent in out.parents:  # the nearest existing ancestor must be a folder
+        if parent.exists():
+            if not parent.is_dir():
+                raise PrahvInputError(f"--out {out}: {parent} is a file, not a folder")
+            break
 
 
 def reproduce(
@@ -89,7 +94,10 @@ def reproduce(
         if unknown:
             raise PrahvInputError(f"unknown stage(s) {', '.join(unknown)}; valid: {', '.join(STAGE_NAMES)}")
     _check_out(out, force)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # read-only disk, no permission
+        raise PrahvInputError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
     settings = settings_for(quick)
     report = Report(title="PRAHV reproduction report" + (" (quick settings)" if quick else ""))
     ctx = Context(out=out, settings=settings, report=report, force=force, progress=progress)
