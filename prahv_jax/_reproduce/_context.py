@@ -34,6 +34,7 @@ class Settings:
         glide_intervals: control intervals per segment.
         glide_steps: integration steps per control interval.
         design_quick: run the design studies on their small settings.
+        glide_verify: re-simulate each optimum with PCHIP alpha and an adaptive solver.
     """
 
     quick: bool
@@ -46,6 +47,7 @@ class Settings:
     glide_intervals: int
     glide_steps: int
     design_quick: bool
+    glide_verify: bool = True
 
 
 def settings_for(quick: bool) -> Settings:
@@ -68,6 +70,7 @@ def settings_for(quick: bool) -> Settings:
         return Settings(
             quick=True, resolution="coarse", grid="coarse", glide_cases=(TABLE3_CASES[0],), glide_heating_case=None,
             glide_elevator_limit_deg=None, glide_segments=4, glide_intervals=2, glide_steps=2, design_quick=True,
+            glide_verify=False,
         )
     del c
     return Settings(

@@ -92,7 +92,7 @@ def stage_glide(ctx: Context) -> None:
         "values met by the re-simulation, heating limit respected."
         + (f" Each case is also solved with an elevator limit |elevator| <= {s.glide_elevator_limit_deg:g} deg."
            if s.glide_elevator_limit_deg else "")
-        + (" Quick mode: one case only, small settings." if s.quick else "")
+        + (" Quick mode: one case only, small settings, no re-simulation." if s.quick else "")
     )
     aero = paper_model()
     cases = [(name, None, None) for name in s.glide_cases]
@@ -107,7 +107,8 @@ def stage_glide(ctx: Context) -> None:
         t0 = time.perf_counter()
         try:
             prob = glide_problem(aero, name, q_max_w_m2=q_max, elevator_limit_deg=lim)
-            sol = solve_glide(prob, n_segments=s.glide_segments, intervals_per_segment=s.glide_intervals, steps_per_interval=s.glide_steps)
+            sol = solve_glide(prob, n_segments=s.glide_segments, intervals_per_segment=s.glide_intervals, steps_per_interval=s.glide_steps,
+                              verify=s.glide_verify)
         except Exception as exc:  # noqa: BLE001 - one case failing must not lose the others
             msg = one_line(exc)
             failures.append(f"{label}: {msg}")
@@ -122,7 +123,7 @@ def stage_glide(ctx: Context) -> None:
         bnd_ok = r is not None and r.altitude_error < 1e-3 and r.speed_error < 1e-3
         err = None if r is None else max(r.altitude_error, r.speed_error)
         v = ("converged" if sol.converged else "NOT converged") + "; " + (
-            "no re-simulation" if err is None else
+            "re-simulation skipped (quick settings)" if err is None else
             f"re-simulation meets the boundary values ({100 * err:.2g}% <= 0.1%)" if bnd_ok else
             f"re-simulation misses the boundary values by {100 * err:.2g}% (> 0.1%" + (": coarse quick settings)" if s.quick else ")"))
         if q_max:
