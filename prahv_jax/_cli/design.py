@@ -56,6 +56,8 @@ def register(subparsers) -> None:
     g.add_argument("--max-iterations", type=int, default=15, help="SLSQP iterations (1..200)")
     g.add_argument("--stability-bound", type=finite_float, default=None,
                    help="largest dCm/dCL allowed (panel references); default the baseline's")
+    g.add_argument("--verify", action="store_true",
+                   help="also solve the full glide optimum at the baseline and the optimum (minutes)")
     common(g)
     g.set_defaults(func=run)
     p.set_defaults(func=_no_study, parser=p)
@@ -123,7 +125,8 @@ def run(args) -> dict:
     check_range("--stations", args.stations, 2, 30)
     check_range("--max-iterations", args.max_iterations, 1, 200)
     out = longer_glide(n_points=args.stations, cp_model=args.cp_model, resolution=args.resolution,
-                       max_iterations=args.max_iterations, stability_bound=args.stability_bound, quick=args.quick)
+                       max_iterations=args.max_iterations, stability_bound=args.stability_bound, quick=args.quick,
+                       verify_with_optimiser=args.verify)
     if args.plot:
         out["plot"] = str(plot_glide(out, args.plot, force=args.force))
     return out

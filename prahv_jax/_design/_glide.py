@@ -209,6 +209,7 @@ def longer_glide(
     max_iterations: int = 15,
     stability_bound: float | None = None,
     quick: bool = False,
+    verify_with_optimiser: bool = False,
 ) -> dict:
     """Maximise the B(30,10-5,5) energy-state glide path length over n, fin root chord and span.
 
@@ -220,6 +221,8 @@ def longer_glide(
         stability_bound: largest dCm/dCL allowed [-] (panel references); default the baseline's
             largest value over the stations.
         quick: 3 stations, the coarsest test mesh, 4 iterations.
+        verify_with_optimiser: also solve the full glide optimum (`optimal_glide_path`, minutes)
+            at the baseline and the optimum and report both path lengths, the gain and dJ*/dp.
 
     Returns:
         dict with ``baseline`` and ``optimum`` (design, path_km, alpha_deg, elevator_deg,
@@ -319,6 +322,16 @@ def longer_glide(
         }
 
     p1 = lo + scale * u_best
+    check = None
+    if verify_with_optimiser:
+        r_b = optimal_glide_path(p0)
+        r_o = optimal_glide_path(p1, warm_start=(r_b["z"], r_b["lam"], r_b["mu"]))
+        check = {
+            "baseline_path_km": r_b["path_km"], "optimum_path_km": r_o["path_km"],
+            "gain_percent": 100.0 * (r_o["path_km"] / r_b["path_km"] - 1.0),
+            "converged": [r_b["converged"], r_o["converged"]],
+            "baseline_gradient_km": list(r_b["gradient_km"]), "optimum_gradient_km": list(r_o["gradient_km"]),
+        }
     return {
         "study": "glide",
         "case": "B(30,10-5,5)",
@@ -337,6 +350,7 @@ def longer_glide(
         "message": str(out.message),
         "gradient_fd_rel_error": grad_err,
         "bounds": {k: list(v) for k, v in GLIDE_BOUNDS.items()},
+        "optimiser_check": check,
     }
 
 
