@@ -177,3 +177,16 @@ def test_geometry_drivers_match_finite_differences():
     fd = (cm_alpha(0.71) - cm_alpha(0.69)) / 0.02
     assert_allclose(rows["Cm_alpha_per_deg"]["d_x_cg"], fd, rtol=1e-8)
     assert rows["CD0"]["d_x_cg"] == 0.0
+
+
+@pytest.mark.slow
+def test_paper_form_fit_of_the_default_database():
+    """The full default database: paper grid (278,103 conditions) on the default mesh."""
+    from prahv_jax._database import grid_by_name, panel_chunk_evaluator, run_sweep
+    from prahv_jax._models import panel_model
+
+    ds = run_sweep(panel_chunk_evaluator(panel_model(resolution="default")), grid_by_name("paper"), progress=False)
+    fits = fit_database(ds, basis="paper").fits
+    assert fits["CL"].r2 >= 0.98 and fits["Cm"].r2 >= 0.98
+    # CD misses the bar for the reasons in the xfail above (measured R^2 = 0.820 here).
+    assert 0.75 < fits["CD"].r2 < 0.98
