@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import html
 import math
+import re
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -33,6 +34,13 @@ def format_value(value: Any, digits: int = 5) -> str:
     if 1e-3 <= abs(x) < 1e6:
         return f"{x:.{digits}g}"
     return f"{x:.{max(digits - 1, 1)}e}"
+
+
+def _inline_html(text: str) -> str:
+    """Escape text for HTML and render the inline Markdown used in reports: **bold** and `code`."""
+    out = html.escape(text)
+    out = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", out)
+    return re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
 
 
 @dataclasses.dataclass
@@ -123,7 +131,7 @@ class Report:
             "</head><body>",
             f"<h1>{e(self.title)}</h1>",
         ]
-        out += [f"<p>{e(p)}</p>" for p in self.preamble]
+        out += [f"<p>{_inline_html(p)}</p>" for p in self.preamble]
         for s in self.sections:
             out.append(f"<h2>{e(s.title)}</h2>")
             for b in s.blocks:
@@ -138,7 +146,7 @@ class Report:
                 elif isinstance(b, Figure):
                     out.append(f"<figure><img src='{e(b.path)}'><figcaption>{e(b.caption)}</figcaption></figure>")
                 else:
-                    out.append(f"<p>{e(str(b))}</p>")
+                    out.append(f"<p>{_inline_html(str(b))}</p>")
         out.append("</body></html>")
         return "\n".join(out)
 
