@@ -35,6 +35,12 @@ def test_notebook_runs(path, tmp_path):
     env_cwd = tmp_path  # notebooks may write files; keep them out of the repository
     client = NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(env_cwd)}})
     os.environ.setdefault("MPLBACKEND", "Agg")
+    # kernels inherit the environment: share JAX's persistent compilation cache with the other tests
+    from prahv_jax._trajectory._glide import enable_compilation_cache
+
+    cache = enable_compilation_cache()
+    os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", cache)
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
     client.execute()  # raises CellExecutionError on the first failing cell
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
