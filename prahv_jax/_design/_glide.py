@@ -221,8 +221,9 @@ def longer_glide(
         stability_bound: largest dCm/dCL allowed [-] (panel references); default the baseline's
             largest value over the stations.
         quick: 3 stations, the coarsest test mesh, 4 iterations.
-        verify_with_optimiser: also solve the full glide optimum (`optimal_glide_path`, minutes)
-            at the baseline and the optimum and report both path lengths, the gain and dJ*/dp.
+        verify_with_optimiser: also solve the full glide optimum (`optimal_glide_path`, minutes,
+            with the +-20 deg trim-elevator path constraint) at the baseline and the optimum and
+            report both path lengths, the gain and dJ*/dp.
 
     Returns:
         dict with ``baseline`` and ``optimum`` (design, path_km, alpha_deg, elevator_deg,
@@ -324,8 +325,8 @@ def longer_glide(
     p1 = lo + scale * u_best
     check = None
     if verify_with_optimiser:
-        r_b = optimal_glide_path(p0)
-        r_o = optimal_glide_path(p1, warm_start=(r_b["z"], r_b["lam"], r_b["mu"]))
+        r_b = optimal_glide_path(p0, elevator_limit_deg=GLIDE_ELEVATOR_LIMIT_DEG)
+        r_o = optimal_glide_path(p1, warm_start=(r_b["z"], r_b["lam"], r_b["mu"]), elevator_limit_deg=GLIDE_ELEVATOR_LIMIT_DEG)
         check = {
             "baseline_path_km": r_b["path_km"], "optimum_path_km": r_o["path_km"],
             "gain_percent": 100.0 * (r_o["path_km"] / r_b["path_km"] - 1.0),
@@ -440,6 +441,7 @@ def optimal_glide_path(
     steps_per_interval: int = 3,
     max_iterations: int = 300,
     warm_start=None,
+    elevator_limit_deg: float | None = None,
 ) -> dict:
     """Solve the glide optimum of design p = [n, root chord [m], span [m]] on its panel surrogate.
 
@@ -453,6 +455,7 @@ def optimal_glide_path(
         n_segments, intervals_per_segment, steps_per_interval: transcription sizes (static).
         max_iterations: interior-point iteration cap.
         warm_start: ``(z, lam, mu)`` of a previous solve, or None.
+        elevator_limit_deg: |trim elevator| path constraint [deg] or None (the paper sets none).
 
     Returns:
         dict with ``path_km``, ``gradient_km`` (dJ*/dp [km per unit p]), ``converged``,
@@ -467,7 +470,7 @@ def optimal_glide_path(
 
     p = jnp.asarray(p, float)
     aero_of_p = lambda pp: surrogate_fit(glide_geometry(pp))  # noqa: E731
-    tr = Transcription(glide_problem(aero_of_p(p), case), n_segments=n_segments,
+    tr = Transcription(glide_problem(aero_of_p(p), case, elevator_limit_deg=elevator_limit_deg), n_segments=n_segments,
                        intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
     if warm_start is None:
         z0, lam0, mu0 = tr.initial_guess(), jnp.zeros(tr.n_eq), jnp.ones(tr.n_ineq)
