@@ -14,7 +14,7 @@ from prahv_jax._trajectory._solver import SolverOptions
 @pytest.mark.slow
 def test_small_glide_converges_and_resimulates():
     prob = glide_problem(paper_model(), "B(30,10-5,5)")
-    sol = solve_glide(prob, n_segments=5, intervals_per_segment=2, steps_per_interval=4)
+    sol = solve_glide(prob, n_segments=5, intervals_per_segment=2, steps_per_interval=8)
     assert sol.converged, sol.message
     assert sol.max_constraint_violation <= 1e-6
     tr = sol.trajectory

@@ -24,10 +24,13 @@ class GlideSolution(NamedTuple):
     Attributes:
         converged: the interior-point stopping criteria hold (violation <= 1e-6 scaled, KKT).
         message: one line describing the outcome.
+        status: ``"optimal"`` (KKT <= 1e-6), ``"acceptable"`` (KKT <= 1e-3 for 8 iterations, see
+            `SolverOptions`) or ``"not converged"``.
         final_time: t_f [s]. path_length: integral v dt [m]. range: integral v cos(gamma) dt [m].
         peak_heating: largest Eq. 10 heating on the dense grid [W/m^2].
         peak_elevator: largest |trim elevator| on the dense grid [rad].
         max_constraint_violation: scaled max(|c|, max(g, 0)) [-].
+        kkt_error: scaled stationarity |grad L|_inf / s_d at the returned point [-].
         iterations: interior-point iterations. compile_seconds / solve_seconds: wall times [s].
         z, lam, mu: primal solution and multipliers (warm start). transcription: the transcription.
         trajectory: dense trajectory dict (see `Transcription.trajectory`).
@@ -36,12 +39,14 @@ class GlideSolution(NamedTuple):
 
     converged: bool
     message: str
+    status: str
     final_time: float
     path_length: float
     range: float
     peak_heating: float
     peak_elevator: float
     max_constraint_violation: float
+    kkt_error: float
     iterations: int
     compile_seconds: float
     solve_seconds: float
@@ -121,8 +126,12 @@ def solve_glide(
     traj = {k: np.asarray(v) for k, v in tr.trajectory(res.z).items()}
     converged = bool(res.converged)
     viol = float(res.violation)
+    status = "acceptable" if bool(res.acceptable) else "optimal"
     if converged:
-        message = f"converged in {int(res.iterations)} iterations (violation {viol:.1e}, KKT {float(res.dual_error):.1e})"
+        message = (
+            f"converged ({status}) in {int(res.iterations)} iterations (violation {viol:.1e}, KKT {float(res.dual_error):.1e}, "
+            f"complementarity {float(res.complementarity):.1e})"
+        )
     else:
         why = "line search failed" if bool(res.failed) else f"iteration limit {options.max_iterations} reached"
         message = (
@@ -135,12 +144,14 @@ def solve_glide(
     return GlideSolution(
         converged=converged,
         message=message,
+        status=status if converged else "not converged",
         final_time=float(traj["final_time"]),
         path_length=float(traj["path"][-1, -1]),
         range=float(traj["range"][-1, -1]),
         peak_heating=float(np.max(traj["heating"])),
         peak_elevator=float(np.max(np.abs(traj["elevator"]))),
         max_constraint_violation=viol,
+        kkt_error=float(res.dual_error),
         iterations=int(res.iterations),
         compile_seconds=t1 - t0,
         solve_seconds=t2 - t1,
@@ -158,6 +169,7 @@ def solution_summary(sol: GlideSolution) -> dict:
     r = sol.resim
     return {
         "converged": sol.converged,
+        "status": sol.status,
         "message": sol.message,
         "final_time_s": sol.final_time,
         "path_length_m": sol.path_length,
@@ -170,6 +182,7 @@ def solution_summary(sol: GlideSolution) -> dict:
         "resim_altitude_error": None if r is None else r.altitude_error,
         "resim_speed_error": None if r is None else r.speed_error,
         "max_continuity_defect": None if r is None else list(r.max_continuity_defect),
+        "kkt_error": sol.kkt_error,
         "iterations": sol.iterations,
         "compile_seconds": sol.compile_seconds,
         "solve_seconds": sol.solve_seconds,

@@ -51,6 +51,13 @@ class SolverOptions(eqx.Module):
         barrier_init: initial barrier parameter.
         slack_init: smallest initial slack.
         max_backtracks: line-search halvings per iteration.
+        acceptable_dual_tol, acceptable_complementarity_tol, acceptable_iterations: IPOPT-style
+            "acceptable" termination: after ``acceptable_iterations`` consecutive iterates with
+            stationarity <= acceptable_dual_tol, complementarity <= acceptable_complementarity_tol
+            and violation <= 100 constraint_tol, the first iterate that also meets the full
+            ``constraint_tol`` ends the solve (status "acceptable"). This stops the Newton cycling
+            caused by the kinks of US76 (lapse-rate changes at layer bases) without loosening the
+            feasibility tolerance.
     """
 
     max_iterations: int = eqx.field(static=True, default=200)
@@ -60,6 +67,9 @@ class SolverOptions(eqx.Module):
     barrier_init: float = eqx.field(static=True, default=0.1)
     slack_init: float = eqx.field(static=True, default=1e-2)
     max_backtracks: int = eqx.field(static=True, default=40)
+    acceptable_dual_tol: float = eqx.field(static=True, default=1e-3)
+    acceptable_complementarity_tol: float = eqx.field(static=True, default=1e-5)
+    acceptable_iterations: int = eqx.field(static=True, default=8)
 
 
 class IPState(NamedTuple):
@@ -84,6 +94,8 @@ class IPState(NamedTuple):
     f_phi: Array
     f_pos: Array
     theta_max: Array
+    acc_count: Array
+    acceptable: Array
 
 
 class NLPResult(NamedTuple):
@@ -94,6 +106,7 @@ class NLPResult(NamedTuple):
         converged: every stopping criterion met. iterations: iterations taken.
         objective: f(z). violation: max(|c|_inf, max(g, 0)). dual_error: scaled stationarity.
         complementarity: max(s mu). failed: the line search or inertia correction broke down.
+        acceptable: converged on the "acceptable" level (see `SolverOptions`), not the optimal one.
     """
 
     z: Array
@@ -107,6 +120,7 @@ class NLPResult(NamedTuple):
     dual_error: Array
     complementarity: Array
     failed: Array
+    acceptable: Array
 
 
 def interior_point(
@@ -191,7 +205,11 @@ def interior_point(
         z, s, lam, mu, tau = st.z, st.s, st.lam, st.mu, st.tau
         f, gf, c, jc, g, jg, hess = derivatives(z, lam, mu)
         rd, dual, viol, comp0, e_tau = errors(z, s, lam, mu, gf, c, jc, g, jg, tau)
-        converged = (viol <= opt.constraint_tol) & (dual <= opt.dual_tol) & (comp0 <= opt.complementarity_tol)
+        optimal = (viol <= opt.constraint_tol) & (dual <= opt.dual_tol) & (comp0 <= opt.complementarity_tol)
+        near = (viol <= 100.0 * opt.constraint_tol) & (dual <= opt.acceptable_dual_tol) & (comp0 <= opt.acceptable_complementarity_tol)
+        acc_count = jnp.where(near, st.acc_count + 1, 0)
+        acceptable = (~optimal) & (acc_count >= opt.acceptable_iterations) & (viol <= opt.constraint_tol)
+        converged = optimal | acceptable
 
         # barrier update (possibly several times while the barrier problem is already solved)
         def upd(carry):
@@ -273,7 +291,7 @@ def interior_point(
             ok = (~in_filter) & jnp.where(ftype, armijo, suff) & jnp.isfinite(th)
             return ok, ftype & armijo, th
 
-        def acceptable(a):
+        def accept_alpha(a):
             ok, ft, _ = accept_point(z + a * dz, s + a * ds, a)
             return ok, ft
 
@@ -284,7 +302,7 @@ def interior_point(
         def ls_body(carry):
             a, it, _, _ = carry
             a_try = a * 0.5
-            ok, ft = acceptable(a_try)
+            ok, ft = accept_alpha(a_try)
             return a_try, it + 1, ok, ft
 
         ok1, ft1, th1 = accept_point(z + a_p * dz, s + a_p * ds, a_p)
@@ -340,6 +358,7 @@ def interior_point(
             iteration=st.iteration + jnp.where(keep, 0, 1), done=converged | failed, failed=failed & ~converged,
             violation=viol, dual_error=dual, complementarity=comp0, objective=f, step=alpha,
             f_theta=f_theta, f_phi=f_phi, f_pos=f_pos, theta_max=st.theta_max,
+            acc_count=acc_count, acceptable=acceptable,
         )
 
     def cond(st: IPState):
@@ -352,19 +371,20 @@ def interior_point(
         iteration=jnp.asarray(0), done=jnp.asarray(False), failed=jnp.asarray(False),
         violation=inf, dual_error=inf, complementarity=inf, objective=f0, step=jnp.asarray(0.0, dtype),
         f_theta=jnp.full(64, jnp.inf, dtype).at[0].set(theta_max0), f_phi=jnp.full(64, jnp.inf, dtype).at[0].set(-jnp.inf),
-        f_pos=jnp.asarray(1), theta_max=theta_max0,
+        f_pos=jnp.asarray(1), theta_max=theta_max0, acc_count=jnp.asarray(0), acceptable=jnp.asarray(False),
     )
     st = jax.lax.while_loop(cond, body, st0)
     # the stored errors belong to st.z when it converged (z is then kept); else re-measure feasibility
-    converged = (st.violation <= opt.constraint_tol) & (st.dual_error <= opt.dual_tol) & (
+    optimal = (st.violation <= opt.constraint_tol) & (st.dual_error <= opt.dual_tol) & (
         st.complementarity <= opt.complementarity_tol
     )
+    converged = optimal | (st.acceptable & (st.violation <= opt.constraint_tol))
     f, c, g = values(st.z)
     viol = jnp.maximum(jnp.max(jnp.abs(c)) if n_eq else 0.0, jnp.max(jnp.maximum(g, 0.0)))
     dual, comp0 = st.dual_error, st.complementarity
     return NLPResult(
         z=st.z, lam=st.lam, mu=st.mu, s=st.s, converged=converged, iterations=st.iteration, objective=f,
-        violation=viol, dual_error=dual, complementarity=comp0, failed=st.failed,
+        violation=viol, dual_error=dual, complementarity=comp0, failed=st.failed, acceptable=converged & ~optimal,
     )
 
 
