@@ -123,6 +123,22 @@ def test_grid_equals_batch():
         assert_allclose(getattr(grid, key), getattr(batch, key), rtol=1e-12, atol=1e-15, err_msg=key)
 
 
+def test_grid_with_repeated_fin_angles_equals_batch():
+    # whole-degree grid: alpha + elevator repeats, the fins are evaluated once per distinct sum
+    from prahv_jax._aero._panel_model import distinct_fin_angles
+
+    alpha, elev = np.arange(-4.0, 5.0, 2.0) * DEG, np.arange(-6.0, 7.0, 3.0) * DEG
+    values, index = distinct_fin_angles(alpha, elev)
+    assert len(values) < len(alpha) * len(elev)
+    assert_allclose(values[index], (alpha[:, None] + elev[None, :]).ravel(), atol=1e-15)
+    model = PanelAeroModel(finned_body(n_theta=16, n_x=8))
+    grid = panel_grid(model, [3.0, 12.0], alpha, elev, [1e3, 5e4])
+    M, A, D, H = np.meshgrid([3.0, 12.0], alpha, elev, [1e3, 5e4], indexing="ij")
+    batch = panel_coefficients(model, M, A, D, H)
+    for key in ("CL", "CD", "Cm", "CN", "CA"):
+        assert_allclose(getattr(grid, key), getattr(batch, key), rtol=1e-12, atol=1e-15, err_msg=key)
+
+
 def test_base_and_fin_roots_carry_no_pressure():
     mesh = sharp_cone(10 * DEG, n_theta=32)
     # At alpha = 0 the base faces +x (leeward), so only a BASE tag change could matter: retag as BODY.

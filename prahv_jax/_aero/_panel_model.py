@@ -15,8 +15,8 @@ Entry points:
 * `panel_grid(model, mach[nM], alpha[na], elevator[nd], altitude[nh])`: the sweep fast path for a
   full tensor grid, returning `PanelCoefficients` of shape (nM, na, nd, nh). It exploits the
   body/fin split: body panels are integrated once per (Mach, alpha), the moving fins once per
-  (Mach, alpha, elevator), and base drag and friction (which alone depend on altitude) once per
-  (Mach, altitude). Call it chunk by chunk (e.g. one Mach value at a time) for very large grids.
+  Mach and distinct alpha + elevator (the only angle a rigidly rotated fin sees), and base drag
+  and friction (which alone depend on altitude) once per (Mach, altitude). Call it chunk by chunk (e.g. one Mach value at a time) for very large grids.
 
 Memory: the condition batch of one call is processed in chunks sized from `max_memory_bytes`
 and the triangle count. An outer `jax.vmap` over `coefficients` turns the chunked loop into one
@@ -301,7 +301,7 @@ def _pack(out, shape, model) -> PanelCoefficients:
                              s_ref=model.s_ref, l_ref=model.l_ref)
 
 
-def _grid(model: PanelAeroModel, mach, alpha, elevator, altitude, sums) -> PanelCoefficients:
+def _grid(model: PanelAeroModel, mach, alpha, elevator, altitude, sums, fin_alpha=None, fin_index=None) -> PanelCoefficients:
     dtype = model.body.weights.dtype
     m, a, d, h = (jnp.asarray(x, dtype).reshape(-1) for x in (mach, alpha, elevator, altitude))
     nm, na, nd, nh = m.shape[0], a.shape[0], d.shape[0], h.shape[0]
@@ -311,9 +311,16 @@ def _grid(model: PanelAeroModel, mach, alpha, elevator, altitude, sums) -> Panel
     t_b = jax.tree_util.tree_map(lambda t: jnp.repeat(t, na), term)
     a_b = jnp.tile(a, nm)
     body = sums(model.body, pm, t_b, a_b, chunk_size=chunk).reshape(nm, na, 1, 3)
-    t_f = jax.tree_util.tree_map(lambda t: jnp.repeat(t, na * nd), term)
-    a_f = jnp.tile((a[:, None] + d[None, :]).reshape(-1), nm)
-    fin = sums(model.fin, pm, t_f, a_f, chunk_size=chunk).reshape(nm, na, nd, 3)
+    if fin_alpha is None:  # fins at every alpha + elevator
+        t_f = jax.tree_util.tree_map(lambda t: jnp.repeat(t, na * nd), term)
+        a_f = jnp.tile((a[:, None] + d[None, :]).reshape(-1), nm)
+        fin = sums(model.fin, pm, t_f, a_f, chunk_size=chunk).reshape(nm, na, nd, 3)
+    else:  # fins only at the distinct alpha + elevator values, gathered back
+        nu = fin_alpha.shape[0]
+        t_f = jax.tree_util.tree_map(lambda t: jnp.repeat(t, nu), term)
+        a_f = jnp.tile(jnp.asarray(fin_alpha, dtype), nm)
+        fin = sums(model.fin, pm, t_f, a_f, chunk_size=chunk).reshape(nm, nu, 3)
+        fin = fin[:, fin_index].reshape(nm, na, nd, 3)
     fx, fz, fm = combine_fin(fin, d[None, None, :], model.hinge_minus_cg, model.l_ref)
     ca_w = (body[..., 0] + fx)[..., None]
     cn = (body[..., 1] + fz)[..., None]
@@ -372,8 +379,24 @@ def _jit_flat(model, mach, alpha, elevator, altitude, mesh):
 
 
 @eqx.filter_jit
-def _jit_grid(model, mach, alpha, elevator, altitude, mesh):
-    return _grid(model, mach, alpha, elevator, altitude, _sharded_sums(mesh))
+def _jit_grid(model, mach, alpha, elevator, altitude, mesh, fin_alpha=None, fin_index=None):
+    return _grid(model, mach, alpha, elevator, altitude, _sharded_sums(mesh), fin_alpha, fin_index)
+
+
+def distinct_fin_angles(alpha: np.ndarray, elevator: np.ndarray, *, tol: float = 1e-12):
+    """Distinct values of alpha + elevator on a grid (the only angle the moving fins see).
+
+    Args:
+        alpha: (na,) [rad]. elevator: (nd,) [rad].
+        tol: values closer than this [rad] are treated as one (the first is used).
+
+    Returns:
+        (values (nu,) [rad], index (na * nd,) into values for the flattened alpha x elevator grid).
+    """
+    sums = (np.asarray(alpha, float)[:, None] + np.asarray(elevator, float)[None, :]).ravel()
+    key = np.round(sums / tol).astype(np.int64)
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    return sums[first], inverse.reshape(-1)
 
 
 def validate_conditions(mach, alpha, elevator, altitude) -> None:
@@ -453,8 +476,9 @@ def panel_grid(
 ) -> PanelCoefficients:
     """Coefficients on a full tensor grid of conditions (validated, jitted, sharded).
 
-    Body panels are integrated once per (Mach, alpha), the moving fins once per
-    (Mach, alpha, elevator), base drag and friction once per (Mach, altitude).
+    Body panels are integrated once per (Mach, alpha), the moving fins once per Mach and
+    distinct value of alpha + elevator (the only angle they see; on a grid in whole degrees,
+    61 values instead of 21 x 41 pairs), base drag and friction once per (Mach, altitude).
 
     Args:
         model: the panel model.
@@ -479,7 +503,9 @@ def panel_grid(
             raise PrahvInputError(f"{name} must be a non-empty 1-D array of grid values, got shape {v.shape}")
     validate_conditions(*vals)
     dtype = model.body.weights.dtype
-    return _jit_grid(model, *(jnp.asarray(v, dtype) for v in vals), _device_mesh())
+    fin_alpha, fin_index = distinct_fin_angles(vals[1], vals[2])
+    return _jit_grid(model, *(jnp.asarray(v, dtype) for v in vals), _device_mesh(),
+                     jnp.asarray(fin_alpha, dtype), jnp.asarray(fin_index, jnp.int32))
 
 
 def surface_pressure(
