@@ -62,18 +62,16 @@ def test_geopotential():
 
 def test_gradients_finite_and_match_central_differences():
     atm = US1976()
-    z = jnp.concatenate([jnp.linspace(0.0, 86e3, 173), jnp.array([11019.1, 20063.1, 32161.9, 47350.1, 51412.5, 71802.0])])
     fields = ("temperature", "pressure", "density", "speed_of_sound", "viscosity")
-    for f in fields:
-        g = jax.jit(jax.vmap(jax.grad(lambda x, f=f: getattr(atm(x), f))))(z)
-        assert np.all(np.isfinite(g)), f
+    f = lambda x: jnp.stack([getattr(atm(x), k) for k in fields])  # noqa: E731
+    values = jax.jit(jax.vmap(f))
+    grads = jax.jit(jax.vmap(jax.jacfwd(f)))
+    z = jnp.concatenate([jnp.linspace(0.0, 86e3, 173), jnp.array([11019.1, 20063.1, 32161.9, 47350.1, 51412.5, 71802.0])])
+    assert np.all(np.isfinite(grads(z)))
     zz = jnp.array([500.0, 15e3, 28e3, 55e3, 75e3])
-    for f in ("pressure", "density", "temperature"):
-        fn = jax.jit(jax.vmap(lambda x, f=f: getattr(atm(x), f)))
-        g = jax.jit(jax.vmap(jax.grad(lambda x, f=f: getattr(atm(x), f))))(zz)
-        h = 0.5
-        fd = (fn(zz + h) - fn(zz - h)) / (2 * h)
-        assert_allclose(g, fd, rtol=1e-6, atol=1e-12, err_msg=f)
+    h = 0.5
+    fd = (values(zz + h) - values(zz - h)) / (2 * h)
+    assert_allclose(grads(zz), fd, rtol=1e-6, atol=1e-12)
 
 
 def test_shapes_and_dtype():
