@@ -411,6 +411,13 @@ def validate_conditions(mach, alpha, elevator, altitude) -> None:
     emax = math.radians(c.AERO_ELEVATOR_MAX_DEG)
     check_range("elevator", elevator, -emax, emax, unit="rad")
     check_range("altitude", altitude, 0.0, c.US76_MAX_GEOMETRIC_ALTITUDE_M, unit="m")
+    shapes = [np.shape(x) for x in (mach, alpha, elevator, altitude)]
+    try:
+        np.broadcast_shapes(*shapes)
+    except ValueError:
+        raise PrahvInputError(
+            f"mach, alpha, elevator, altitude must broadcast to one shape, got shapes {', '.join(map(str, shapes))}"
+        ) from None
 
 
 def _model_from(mesh_or_params_or_model, kwargs) -> PanelAeroModel:
