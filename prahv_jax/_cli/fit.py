@@ -31,6 +31,17 @@ def run(args) -> dict:
     from .._validation import check_range
 
     check_range("--folds", args.folds, 2, 20)
+    if args.plot is not None:
+        from pathlib import Path
+
+        from .._errors import PrahvInputError
+
+        plot = Path(args.plot)
+        for p in (plot, *plot.parents):  # the folder, or its nearest existing ancestor, must be a folder
+            if p.exists():
+                if not p.is_dir():
+                    raise PrahvInputError(f"--plot must name a folder for the figures; {p} is a file")
+                break
     ds = load_database(args.database)
     fitted = fit_database(ds, basis=args.basis, folds=int(args.folds))
     out: dict = {"database": str(args.database), "basis": args.basis, "S_ref_m2": fitted.model.s_ref, "L_ref_m": fitted.model.l_ref}
