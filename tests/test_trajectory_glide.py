@@ -8,7 +8,6 @@ import pytest
 from prahv_jax import paper_model, units
 from prahv_jax._trajectory._glide import solve_glide
 from prahv_jax._trajectory._problem import glide_problem
-from prahv_jax._trajectory._solver import SolverOptions
 
 
 @pytest.mark.slow
@@ -31,12 +30,5 @@ def test_small_glide_converges_and_resimulates():
     assert sol.path_length > 5e5 and sol.final_time > 150.0
 
 
-@pytest.mark.slow
-def test_infeasible_heating_limit_is_reported():
-    prob = glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=1.0e5)
-    sol = solve_glide(
-        prob, n_segments=3, intervals_per_segment=2, steps_per_interval=2, options=SolverOptions(max_iterations=15), verify=False
-    )
-    assert not sol.converged
-    assert sol.max_constraint_violation > 1e-6
-    assert "not converged" in sol.message and "heating limit" in sol.message
+# the infeasible heating limit (converged False, message, exit 1) is tested through the CLI in
+# tests/test_cli_glide.py::test_infeasible_exit_1_with_json, which covers the library path too.

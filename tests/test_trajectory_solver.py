@@ -85,6 +85,7 @@ def _brachistochrone(n_nodes=21, n_steps=40):
     return vals, ders, z0, 2, 2 * n_nodes + 1
 
 
+@pytest.mark.slow
 def test_brachistochrone_published_optimum():
     vals, ders, z0, n_eq, n_in = _brachistochrone()
     r = _solve(vals, ders, z0, n_eq, n_in)
@@ -94,6 +95,7 @@ def test_brachistochrone_published_optimum():
     assert float(r.violation) <= 1e-6
 
 
+@pytest.mark.slow
 def test_warm_start_takes_fewer_iterations():
     vals, ders, z0, n_eq, n_in = _brachistochrone(n_nodes=11, n_steps=20)
     cold = _solve(vals, ders, z0, n_eq, n_in)

@@ -62,6 +62,8 @@ def run(args) -> dict:
     if args.plot is not None and not str(args.plot).lower().endswith(".png"):
         raise PrahvInputError(f"--plot must name a .png file, got {args.plot!r}")
     if args.out is not None and not str(args.out).lower().endswith(".nc"):
+        raise PrahvInputError(f"--out must name a NetCDF .nc file, got {args.out!r}")
+    if args.out is not None and not str(args.out).lower().endswith(".nc"):
         raise PrahvInputError(f"--out must name a .nc (NetCDF) file, got {args.out!r}")
 
     if args.model == "paper":

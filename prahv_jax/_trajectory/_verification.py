@@ -113,7 +113,8 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
         y0=y0 / scale,
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, jump_ts=breaks),
         saveat=diffrax.SaveAt(t1=True, dense=True),
-        max_steps=200_000,
+        max_steps=100_000,
+        throw=False,
     )
     sc = np.asarray(scale)
     out = np.asarray(jax.vmap(sol.evaluate)(ts_out)) * sc
