@@ -518,6 +518,32 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
     assert_clean(r)
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["heating", "--mach", "10", "--altitude-km", "30", "--plot", "{f}/x.png"],
+        ["mesh", "--resolution", "coarse", "--plot", "{f}/x.png"],
+        ["mesh", "--resolution", "coarse", "--out", "{d}"],
+        ["aero", "--mach", "10", "--alpha-deg", "1", "--altitude-km", "30", "--resolution", "coarse", "--plot-cp", "{f}/x.png"],
+        ["sweep", "--model", "paper", "--grid", "coarse", "--no-progress", "--out", "{f}/x.nc"],
+        ["sweep", "--model", "paper", "--grid", "coarse", "--no-progress", "--out", "{d}/ok.nc", "--mat", "{f}/x.mat"],
+        ["fit", "--database", "{d}/missing.nc", "--plot", "{f}"],
+        ["glide", "--out", "{f}/x.nc"],
+    ],
+    ids=["heating", "mesh-plot", "mesh-out-folder", "aero", "sweep", "sweep-mat", "fit", "glide"],
+)
+def test_outputs_that_cannot_be_written_fail_fast(argv, tmp_path):
+    (tmp_path / "file").write_text("x")
+    subs = {"{f}": str(tmp_path / "file"), "{d}": str(tmp_path)}
+    argv = [subs.get(a[:3], "") + a[3:] if a[:3] in subs else a for a in argv]
+    t0 = time.perf_counter()
+    r = run_cli([*argv, "--json"])
+    assert_clean(r)
+    assert r.rc == 2, r
+    assert time.perf_counter() - t0 < 30.0, r
+    assert not (tmp_path / "ok.nc").exists()
+
+
 def test_huge_breakpoint_count_is_refused(tmp_path):
     r = run_cli(["sweep", "--json", "--model", "paper", "--mach", "2:20:1e-12", "--out", tmp_path / "x.nc"])
     assert r.rc == 2, r
