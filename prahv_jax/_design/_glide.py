@@ -326,7 +326,7 @@ def longer_glide(
     check = None
     if verify_with_optimiser:
         r_b = optimal_glide_path(p0, elevator_limit_deg=GLIDE_ELEVATOR_LIMIT_DEG)
-        r_o = optimal_glide_path(p1, warm_start=(r_b["z"], r_b["lam"], r_b["mu"]), elevator_limit_deg=GLIDE_ELEVATOR_LIMIT_DEG)
+        r_o = optimal_glide_path(p1, elevator_limit_deg=GLIDE_ELEVATOR_LIMIT_DEG)  # cold start: warm starts stall
         check = {
             "baseline_path_km": r_b["path_km"], "optimum_path_km": r_o["path_km"],
             "gain_percent": 100.0 * (r_o["path_km"] / r_b["path_km"] - 1.0),

@@ -61,6 +61,9 @@ def plot_nose_exponent(studies: dict, path: str | os.PathLike, *, force: bool = 
     ax.set_title(f"Vehicle drag vs nose exponent, Mach {any_r['mach']:g}, {any_r['altitude_km']:g} km, alpha = 0")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
+    from matplotlib.ticker import MaxNLocator
+
+    ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax2.set_xlabel("Newton iteration")
     ax2.set_ylabel("|dCD/dn| [-]")
     ax2.set_title("Newton on n with exact dCD/dn")
