@@ -411,13 +411,6 @@ def validate_conditions(mach, alpha, elevator, altitude) -> None:
     emax = math.radians(c.AERO_ELEVATOR_MAX_DEG)
     check_range("elevator", elevator, -emax, emax, unit="rad")
     check_range("altitude", altitude, 0.0, c.US76_MAX_GEOMETRIC_ALTITUDE_M, unit="m")
-    shapes = [np.shape(x) for x in (mach, alpha, elevator, altitude)]
-    try:
-        np.broadcast_shapes(*shapes)
-    except ValueError:
-        raise PrahvInputError(
-            f"mach, alpha, elevator, altitude must broadcast to one shape, got shapes {', '.join(map(str, shapes))}"
-        ) from None
 
 
 def _model_from(mesh_or_params_or_model, kwargs) -> PanelAeroModel:
@@ -466,6 +459,13 @@ def panel_coefficients(
         >>> float(r.CL)                                                    # doctest: +SKIP
     """
     validate_conditions(mach, alpha, elevator, altitude)
+    shapes = [np.shape(x) for x in (mach, alpha, elevator, altitude)]
+    try:
+        np.broadcast_shapes(*shapes)
+    except ValueError:
+        raise PrahvInputError(
+            f"mach, alpha, elevator, altitude must broadcast to one shape, got shapes {', '.join(map(str, shapes))}"
+        ) from None
     model = _model_from(mesh_or_params, options)
     dtype = model.body.weights.dtype
     arrs = np.broadcast_arrays(*(np.asarray(x, dtype) for x in (mach, alpha, elevator, altitude)))
