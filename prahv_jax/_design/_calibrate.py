@@ -43,7 +43,6 @@ from .. import constants as c
 from .. import units
 from .._aero._pressure import pressure_model_from_name
 from .._errors import PrahvInputError
-from .._fit._comparison import reference_factors
 from .._fit._paper import paper_model
 from .._geometry._assembly import Resolution, resolution_preset
 from .._geometry._parameters import GeometryParams
