@@ -123,6 +123,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     xk = opti.variable(3)
     opti.subject_to(xk[0] == b.h0 / 1e4)
     opti.subject_to(xk[1] == b.v0 / 1e3)
+    node_heats = [f(xk, 0.0, 0.0)[3]]  # heating does not depend on the controls
     J = 0
     x_init = lambda s: [(b.h0 + s * (b.hf - b.h0)) / 1e4, (b.v0 + s * (b.vf - b.v0)) / 1e3, 0.0]
     opti.set_initial(xk, x_init(0.0))
@@ -164,11 +165,12 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
             times.append(s)
         xk = opti.variable(3)
         opti.subject_to(xk == xend)
+        node_heats.append(f(xk, 0.0, 0.0)[3])
         opti.set_initial(xk, x_init((k + 1) / intervals))
     opti.subject_to(xk[0] == b.hf / 1e4)
     opti.subject_to(xk[1] == b.vf / 1e3)
     opti.minimize(-J)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
+    opti.solver("ipopt", {"print_time": False}, {"print_level": int(os.environ.get("IPOPT_PRINT", "0")), "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
     t0 = time.perf_counter()
     sol = opti.solve()
     wall = time.perf_counter() - t0
@@ -191,7 +193,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         "path_length_m": path,
         "range_m": rng,
         "objective_m": dist,
-        "peak_heating_w_m2": float(np.max([sol.value(h_) for h_ in heats])),
+        "peak_heating_w_m2": float(max(np.max([sol.value(h_) for h_ in heats]), np.max([sol.value(h_) for h_ in node_heats]))),
         "peak_elevator_deg": float(np.max(np.abs(de_v))) / deg,
         "max_altitude_m": float(st[:, 0].max() * 1e4),
         "alpha_at_limit_fraction": float(np.mean(np.abs(al_v) > 9.99 * deg)),

@@ -341,7 +341,21 @@ class Transcription(eqx.Module):
         a = jnp.asarray(self.local_maps())
         n_seg, ns = self.n_segments, self.n_steps * self.n_path
         w = jnp.einsum("kln,n->kl", a, z)
-        outs, jac_w = jax.vmap(lambda wk: (self.segment(wk), jax.jacfwd(self.segment)(wk)))(w)
+        # one forward-over-forward pass per segment gives the outputs, their Jacobian and the
+        # full second-derivative tensor (a single trace of the segment: small compile)
+        def both(u):
+            o = self.segment(u)
+            return o, o
+
+        def first(u):
+            jac, o = jax.jacfwd(both, has_aux=True)(u)
+            return jac, (jac, o)
+
+        def all_k(wk):
+            d2, (jac, o) = jax.jacfwd(first, has_aux=True)(wk)
+            return o, jac, d2
+
+        outs, jac_w, d2_w = jax.vmap(all_k)(w)
         f, c, g = self._assemble(z, outs)
         # per-segment output weights y_k = dL/do_k
         n_cont = 3 * n_seg
@@ -352,13 +366,8 @@ class Transcription(eqx.Module):
         y = y.at[:, :3].set(-lam_c)
         y = y.at[:, self._obj_index].set(-1.0)
         y = y.at[:, 5:].set(mu_d)
-
-        def hess_k(wk, yk):
-            if _FORWARD:
-                return jax.jacfwd(jax.jacfwd(lambda ww: jnp.dot(yk, self.segment(ww))))(wk)
-            return jax.hessian(lambda ww: jnp.dot(yk, self.segment(ww)))(wk)
-
-        h_w = jax.vmap(hess_k)(w, y)
+        h_w = jnp.einsum("ko,kolm->klm", y, d2_w)
+        h_w = 0.5 * (h_w + jnp.swapaxes(h_w, 1, 2))
         hess = jnp.einsum("kln,klm,kmp->np", a, h_w, a)
         jz = jnp.einsum("kol,kln->kon", jac_w, a)  # (N, n_out, n)
         grad_f = -jnp.sum(jz[:, self._obj_index, :], axis=0)
