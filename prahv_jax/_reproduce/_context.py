@@ -9,6 +9,7 @@ traceback in ``logs/<stage>.txt``) so the remaining stages still run.
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 import traceback
@@ -35,6 +36,7 @@ class Settings:
         glide_steps: integration steps per control interval.
         design_quick: run the design studies on their small settings.
         glide_verify: re-simulate each optimum with PCHIP alpha and an adaptive solver.
+        glide_workers: worker processes solving glide cases side by side (compilation-bound).
     """
 
     quick: bool
@@ -48,6 +50,7 @@ class Settings:
     glide_steps: int
     design_quick: bool
     glide_verify: bool = True
+    glide_workers: int = 1
 
 
 def settings_for(quick: bool) -> Settings:
@@ -76,6 +79,7 @@ def settings_for(quick: bool) -> Settings:
     return Settings(
         quick=False, resolution="default", grid="paper", glide_cases=tuple(TABLE3_CASES), glide_heating_case="B(50,10-5,3)",
         glide_elevator_limit_deg=None, glide_segments=10, glide_intervals=4, glide_steps=4, design_quick=True,
+        glide_workers=max(1, min(2, os.cpu_count() or 1)),
     )
 
 

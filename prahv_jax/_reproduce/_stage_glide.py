@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -56,17 +57,97 @@ def _write_netcdf(path, trajectories: dict, attrs: dict) -> None:
         ds.to_netcdf(tmp, engine="h5netcdf")
 
 
-def _plot(path, trajectories: dict, sols: dict, *, title: str, q_max: float | None = None):
-    """Fig. 12/13 with the trajectory helper's plot (nodes, intervals, re-simulation), else the report's own."""
+def _plot(path, trajectories: dict, *, title: str, q_max: float | None = None):
     from ._figures import plot_glide_cases
 
-    try:
-        from ..plotting._glide import plot_glide
+    return plot_glide_cases(path, trajectories, title=title, q_max=q_max)
 
-        labels = list(trajectories)
-        return plot_glide([sols[k] for k in labels], path, labels=labels, force=True, title=title)
-    except Exception:  # noqa: BLE001 - fall back to the report's own figure
-        return plot_glide_cases(path, trajectories, title=title, q_max=q_max)
+
+@dataclasses.dataclass
+class CaseResult:
+    """Plain-data outcome of one glide solve (what `solve_case` returns across processes).
+
+    Attributes:
+        label: case label. converged, message: solver outcome. final_time [s], path_length [m],
+        range [m], peak_heating [W/m^2], peak_elevator [rad], iterations, compile_seconds [s],
+        solve_seconds [s], seconds (wall, with re-simulation) [s]; resim_error: largest relative
+        end-state error of the re-simulation [-] or None; trajectory: arrays for plots and NetCDF.
+    """
+
+    label: str
+    converged: bool
+    message: str
+    final_time: float
+    path_length: float
+    range: float
+    peak_heating: float
+    peak_elevator: float
+    iterations: int
+    compile_seconds: float
+    solve_seconds: float
+    seconds: float
+    resim_error: float | None
+    trajectory: dict
+
+
+def solve_case(spec: dict) -> CaseResult:
+    """Solve one glide case on the paper model (top-level so worker processes can run it).
+
+    Args:
+        spec: ``label, case, q_max [W/m^2] or None, elevator_limit_deg or None, segments,
+            intervals, steps, verify, x64, cache_dir``.
+
+    Returns:
+        A `CaseResult`.
+    """
+    import jax
+
+    jax.config.update("jax_enable_x64", bool(spec.get("x64", True)))
+    if spec.get("cache_dir"):
+        from .._trajectory._glide import enable_compilation_cache
+
+        enable_compilation_cache(spec["cache_dir"])
+    from .._fit._paper import paper_model
+    from .._trajectory._glide import solve_glide
+    from .._trajectory._problem import glide_problem
+
+    t0 = time.perf_counter()
+    prob = glide_problem(paper_model(), spec["case"], q_max_w_m2=spec["q_max"], elevator_limit_deg=spec["elevator_limit_deg"])
+    sol = solve_glide(prob, n_segments=spec["segments"], intervals_per_segment=spec["intervals"], steps_per_interval=spec["steps"],
+                      verify=spec["verify"])
+    r = sol.resim
+    return CaseResult(
+        label=spec["label"], converged=bool(sol.converged), message=sol.message, final_time=float(sol.final_time),
+        path_length=float(sol.path_length), range=float(sol.range), peak_heating=float(sol.peak_heating),
+        peak_elevator=float(sol.peak_elevator), iterations=int(sol.iterations), compile_seconds=float(sol.compile_seconds),
+        solve_seconds=float(sol.solve_seconds), seconds=time.perf_counter() - t0,
+        resim_error=None if r is None else float(max(r.altitude_error, r.speed_error)), trajectory=_trajectory_arrays(sol),
+    )
+
+
+def _run_cases(ctx: Context, specs: list[dict], workers: int):
+    """Yield (spec, CaseResult or exception) for every spec, in worker processes when workers > 1."""
+    if workers > 1 and len(specs) > 1:
+        import concurrent.futures as cf
+        import multiprocessing as mp
+
+        try:
+            with cf.ProcessPoolExecutor(max_workers=min(workers, len(specs)), mp_context=mp.get_context("spawn")) as pool:
+                futures = {pool.submit(solve_case, sp): sp for sp in specs}
+                for fut in cf.as_completed(futures):
+                    sp = futures[fut]
+                    try:
+                        yield sp, fut.result()
+                    except Exception as exc:  # noqa: BLE001 - reported per case
+                        yield sp, exc
+            return
+        except (OSError, cf.process.BrokenProcessPool) as exc:  # pragma: no cover - no processes: run here
+            ctx.log(f"glide: worker processes unavailable ({one_line(exc)}); solving in this process")
+    for sp in specs:
+        try:
+            yield sp, solve_case(sp)
+        except Exception as exc:  # noqa: BLE001
+            yield sp, exc
 
 
 def stage_glide(ctx: Context) -> None:
@@ -76,9 +157,8 @@ def stage_glide(ctx: Context) -> None:
         ctx: run context (writes ``glide_trajectories.nc``).
     """
     from .. import __version__
-    from .._fit._paper import paper_model
-    from .._trajectory._glide import solve_glide
-    from .._trajectory._problem import glide_problem, parse_case
+    from .._trajectory._problem import parse_case
+
     s = ctx.settings
     sec = ctx.report.section("Glide trajectories: Table 3, Figs. 12 and 13")
     sec.text(
@@ -94,34 +174,41 @@ def stage_glide(ctx: Context) -> None:
            if s.glide_elevator_limit_deg else "")
         + (" Quick mode: one case only, small settings, no re-simulation." if s.quick else "")
     )
-    aero = paper_model()
     cases = [(name, None, None) for name in s.glide_cases]
     if s.glide_heating_case:
         cases.append((s.glide_heating_case, c.PAPER_GLIDE_QMAX_W_M2, None))
     if s.glide_elevator_limit_deg:
         cases += [(name, q, s.glide_elevator_limit_deg) for name, q, _ in list(cases)]
-    rows, trajectories, sols, failures = [], {}, {}, []
+    import jax
+
+    cache_dir = jax.config.jax_compilation_cache_dir if hasattr(jax.config, "jax_compilation_cache_dir") else None
+    specs = []
     for name, q_max, lim in cases:
         label = name + (f", Q_max {q_max:.3g} W/m^2" if q_max else "") + (f", |elevator| <= {lim:g} deg" if lim else "")
-        b = parse_case(name)
-        t0 = time.perf_counter()
-        try:
-            prob = glide_problem(aero, name, q_max_w_m2=q_max, elevator_limit_deg=lim)
-            sol = solve_glide(prob, n_segments=s.glide_segments, intervals_per_segment=s.glide_intervals, steps_per_interval=s.glide_steps,
-                              verify=s.glide_verify)
-        except Exception as exc:  # noqa: BLE001 - one case failing must not lose the others
-            msg = one_line(exc)
+        specs.append({"label": label, "case": name, "q_max": q_max, "elevator_limit_deg": lim, "segments": s.glide_segments,
+                      "intervals": s.glide_intervals, "steps": s.glide_steps, "verify": s.glide_verify,
+                      "x64": bool(jax.config.jax_enable_x64), "cache_dir": cache_dir})
+    done: dict = {}
+    for sp, res in _run_cases(ctx, specs, s.glide_workers):
+        done[sp["label"]] = res
+        if isinstance(res, BaseException):
+            ctx.log(f"glide {sp['label']}: FAILED: {one_line(res)}")
+        else:
+            ctx.log(f"glide {sp['label']}: {res.message} ({res.seconds:.1f} s)")
+    rows, trajectories, sols, failures = [], {}, {}, []
+    for sp in specs:
+        label, res, b = sp["label"], done[sp["label"]], parse_case(sp["case"])
+        q_max = sp["q_max"]
+        if isinstance(res, BaseException):
+            msg = one_line(res)
             failures.append(f"{label}: {msg}")
             rows.append([label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf] + [None] * 8 + [f"FAILED: {msg}"])
-            ctx.log(f"glide {label}: FAILED: {msg}")
             continue
-        secs = time.perf_counter() - t0
-        ctx.log(f"glide {label}: {sol.message} ({secs:.1f} s)")
+        sol = res
         sols[label] = sol
-        trajectories[label] = _trajectory_arrays(sol)
-        r = sol.resim
-        bnd_ok = r is not None and r.altitude_error < 1e-3 and r.speed_error < 1e-3
-        err = None if r is None else max(r.altitude_error, r.speed_error)
+        trajectories[label] = sol.trajectory
+        err = sol.resim_error
+        bnd_ok = err is not None and err < 1e-3
         v = ("converged" if sol.converged else "NOT converged") + "; " + (
             "re-simulation skipped (quick settings)" if err is None else
             f"re-simulation meets the boundary values ({100 * err:.2g}% <= 0.1%)" if bnd_ok else
@@ -129,8 +216,7 @@ def stage_glide(ctx: Context) -> None:
         if q_max:
             v += "; peak heating within Q_max" if sol.peak_heating <= q_max * (1 + 1e-6) else "; peak heating ABOVE Q_max"
         rows.append([label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, sol.final_time, sol.path_length / units.KM,
-                     sol.range / units.KM, sol.peak_heating, sol.peak_elevator / units.DEG,
-                     None if r is None else max(r.altitude_error, r.speed_error), sol.iterations,
+                     sol.range / units.KM, sol.peak_heating, sol.peak_elevator / units.DEG, err, sol.iterations,
                      f"{sol.compile_seconds:.0f} + {sol.solve_seconds:.1f}", v])
     sec.table(["case", "h0 [km]", "v0 [m/s]", "hf [km]", "vf [m/s]", "t_f [s]", "path length [km]", "range [km]",
                "peak heating [W/m^2]", "peak |elevator| [deg]", "re-sim end error [-]", "iterations", "compile + solve [s]", "verdict"],
@@ -155,14 +241,14 @@ def stage_glide(ctx: Context) -> None:
         ctx.add_file(nc, f"glide trajectories (NetCDF), dims case x point, {len(trajectories)} cases")
         free = {k: v for k, v in trajectories.items() if "Q_max" not in k and "elevator" not in k}
         if free:
-            png = _plot(ctx.path("figures/fig12_glide_cases.png"), free, sols,
+            png = _plot(ctx.path("figures/fig12_glide_cases.png"), free,
                         title="Fig. 12: optimal glides without heating constraint (paper Eq. 9 model)")
             ctx.add_figure(sec, png, "Fig. 12: h, v, gamma, alpha (spline nodes as circles), trim elevator and Eq. 10 heating "
                            "against time for the Table 3 cases; dotted: re-simulation with PCHIP alpha")
         if hc:
             pair = {k: v for k, v in trajectories.items() if k in (hc, q_label)}
             if q_label in pair:
-                png = _plot(ctx.path("figures/fig13_glide_heating_constrained.png"), pair, sols,
+                png = _plot(ctx.path("figures/fig13_glide_heating_constrained.png"), pair,
                             title=f"Fig. 13: {hc} with and without Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2",
                             q_max=c.PAPER_GLIDE_QMAX_W_M2)
                 ctx.add_figure(sec, png, f"Fig. 13: {hc} with the heating limit Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2 "
