@@ -43,3 +43,15 @@ def test_nose_exponent_quick_json_and_plot(tmp_path, capsys):
         assert key in out
     assert out["gradient_fd_rel_error"] < 1e-5
     assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("study, keys", [("calibrate", ("rms_before", "rms_after", "parameters", "cost_history")),
+                                         ("glide", ("baseline", "optimum", "gain_percent", "history"))])
+def test_calibrate_and_glide_quick_json_and_plot(study, keys, tmp_path, capsys):
+    png = tmp_path / f"{study}.png"
+    assert main(["design", study, "--quick", "--json", "--plot", str(png)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in keys:
+        assert key in out
+    assert png.read_bytes()[:4] == b"\x89PNG"
