@@ -15,7 +15,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--altitude-km", type=finite_float, required=True, help="geometric altitude [km] (0..86)")
     p.add_argument("--mach", type=finite_float, required=True, help="Mach number (0..30)")
-    p.add_argument("--nose-radius-m", type=finite_float, default=None, help="nose radius [m] for Sutton-Graves (default 0.0136)")
+    p.add_argument("--nose-radius-m", type=finite_float, default=None, help="nose radius [m] for Sutton-Graves (1e-4..10, default 0.0136)")
     p.add_argument("--plot", help="write the heating map over altitude x Mach (log10 contours) to this PNG")
     add_force_flag(p)
     add_json_flag(p)
@@ -37,6 +37,7 @@ def run(args) -> dict:
     check_range("--mach", args.mach, 0.0, 30.0)
     rn = c.PAPER_RN_M if args.nose_radius_m is None else args.nose_radius_m
     check_positive("--nose-radius-m", rn, unit="m")
+    check_range("--nose-radius-m", rn, 1e-4, 10.0, unit="m")  # a subnormal radius overflowed to NaN W/m^2
     if args.plot is not None and not str(args.plot).lower().endswith(".png"):
         raise PrahvInputError(f"--plot must name a .png file, got {args.plot!r}")
     h = args.altitude_km * units.KM
