@@ -116,6 +116,8 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     f = ca.Function("f", [xs, al, de], [rhs, quad / 1e6, cmm, heat, v - 10.0 * a])
 
     opti = ca.Opti()
+    qlim = opti.parameter()
+    opti.set_value(qlim, 1e12 if q_max is None else q_max)
     tf = opti.variable()
     opti.subject_to(opti.bounded(10.0, tf, 5000.0))
     opti.set_initial(tf, 300.0)
@@ -151,7 +153,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
                 opti.subject_to(m10 <= 0)
                 opti.subject_to(opti.bounded(-math.pi / 2, xc[j - 1][2], math.pi / 2))
                 if q_max is not None:
-                    opti.subject_to(hj / 1e6 <= q_max / 1e6)
+                    opti.subject_to(hj / 1e6 <= qlim / 1e6)
             J = J + bq[j] * qj * dt
             xend = xend + dm[j] * xc[j - 1]
             s = (k + tau[j]) / intervals
@@ -172,7 +174,18 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     opti.minimize(-J)
     opti.solver("ipopt", {"print_time": False}, {"print_level": int(os.environ.get("IPOPT_PRINT", "0")), "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
     t0 = time.perf_counter()
-    sol = opti.solve()
+    if q_max is None:
+        sol = opti.solve()
+    else:
+        try:
+            sol = opti.solve()
+        except RuntimeError:
+            # homotopy, as for the JAX solver: solve without the limit, then add it from there
+            opti.set_value(qlim, 1e12)
+            base = opti.solve()
+            opti.set_initial(base.value_variables())
+            opti.set_value(qlim, q_max)
+            sol = opti.solve()
     wall = time.perf_counter() - t0
     dist = float(sol.value(J)) * 1e6
     tf_v = float(sol.value(tf))

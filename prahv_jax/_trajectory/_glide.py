@@ -87,8 +87,9 @@ def solve_glide(
         intervals_per_segment: control intervals per segment (alpha nodes = n_segments x this + 1).
         steps_per_interval: Tsit5 steps (and dense constraint points) per control interval.
         options: solver options (default `SolverOptions()`; a warm start lowers the initial barrier).
-        warm_start: a previous solution of a problem with the same sizes, or None (crude start:
-            straight lines in h and v, gamma = 0, alpha = 2 deg).
+        warm_start: a previous solution with the same sizes, or None (crude start: straight lines
+            in h and v, gamma = 0, alpha = 2 deg). With the same constraint set its multipliers are
+            reused too; with another (e.g. a heating limit added) only its primal point.
         initial_tf: final-time guess [s] for the crude start.
         verify: also run the PCHIP re-simulation check.
 
@@ -105,10 +106,15 @@ def solve_glide(
             raise PrahvInputError(f"{name} must be an integer in 1..200, got {val!r}")
     tr = Transcription(problem, n_segments=int(n_segments), intervals_per_segment=int(intervals_per_segment), steps_per_interval=int(steps_per_interval))
     if warm_start is not None:
-        if np.shape(warm_start.z) != (tr.n_variables,) or np.shape(warm_start.mu) != (tr.n_ineq,):
-            raise PrahvInputError("warm_start must come from a problem with the same segments, nodes, steps and constraints")
-        z0, lam0, mu0 = jnp.asarray(warm_start.z), jnp.asarray(warm_start.lam), jnp.asarray(warm_start.mu)
-        options = options or SolverOptions(barrier_init=1e-4)
+        if np.shape(warm_start.z) != (tr.n_variables,) or np.shape(warm_start.lam) != (tr.n_eq,):
+            raise PrahvInputError("warm_start must come from a problem with the same segments, nodes and steps")
+        z0, lam0 = jnp.asarray(warm_start.z), jnp.asarray(warm_start.lam)
+        if np.shape(warm_start.mu) == (tr.n_ineq,):
+            mu0 = jnp.asarray(warm_start.mu)
+            options = options or SolverOptions(barrier_init=1e-4)
+        else:  # another constraint set (e.g. a heating limit added): reuse the primal point only
+            mu0 = None
+            options = options or SolverOptions()
     else:
         z0, lam0, mu0 = tr.initial_guess(tf=initial_tf), None, None
         options = options or SolverOptions()
@@ -235,9 +241,20 @@ def table3_results(
         from tqdm import tqdm
 
         it = tqdm(runs, desc="Table 3 glides", file=sys.stderr)
+    done: dict = {}
     for name, q, lim in it:
         prob = glide_problem(aero, name, q_max_w_m2=q, elevator_limit_deg=lim, objective=objective)
-        sol = solve_glide(prob, n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
+        sizes = dict(n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
+        sol = solve_glide(prob, **sizes)
+        if not sol.converged and q is not None:
+            # homotopy: start the heating-limited problem from the unlimited optimum
+            base = done.get((name, lim))
+            if base is None:
+                base = solve_glide(glide_problem(aero, name, elevator_limit_deg=lim, objective=objective), **sizes, verify=False)
+            if base.converged:
+                sol = solve_glide(prob, **sizes, warm_start=base)
+        if q is None:
+            done[(name, lim)] = sol
         s = solution_summary(sol)
         rows.append(
             {
