@@ -203,7 +203,8 @@ def plot_glide_cases(path, trajectories: dict, *, title: str, q_max: float | Non
         col = colours[k % len(colours)]
         for ax, (key, f, ylabel, name) in zip(axes.ravel(), panels):
             t = np.asarray(tr["t"])
-            ax.plot(t, np.asarray(tr[key]) * f, "-", color=col, lw=1.4, label=label)
+            suffix = "" if tr.get("converged", True) else " (NOT converged)"
+            ax.plot(t, np.asarray(tr[key]) * f, "-", color=col, lw=1.4, label=label + suffix)
             if f"resim_{key}" in tr:
                 ax.plot(np.asarray(tr["resim_t"]), np.asarray(tr[f"resim_{key}"]) * f, ":", color="k", lw=1.0)
             if key == "alpha" and "node_t" in tr:
@@ -212,6 +213,9 @@ def plot_glide_cases(path, trajectories: dict, *, title: str, q_max: float | Non
             ax.set_ylabel(ylabel)
             ax.set_title(name)
             ax.grid(alpha=0.3)
+    axes[0, 0].axhline(60.0, color="grey", ls=":", lw=1.0, label="ceiling 60 km")
+    for lim in (-10.0, 10.0):
+        axes[1, 0].axhline(lim, color="grey", ls=":", lw=1.0)
     if q_max is not None:
         axes[1, 2].axhline(q_max * 1e-6, color="r", ls="--", lw=1.0, label=f"Q_max {q_max:.3g} W/m$^2$")
     axes[0, 0].plot([], [], ":", color="k", label="re-simulation (PCHIP alpha, adaptive solver)")

@@ -52,6 +52,7 @@ def _write_netcdf(path, trajectories: dict, attrs: dict) -> None:
             v = np.asarray(trajectories[name][k])
             arr[i, : len(v)] = v
         data[long[k]] = (("case", "point"), arr, {"units": units_[k]})
+    data["converged"] = (("case",), np.array([int(bool(trajectories[k].get("converged", True))) for k in names]), {"units": "1"})
     ds = xr.Dataset(data, coords={"case": names, "point": np.arange(n)}, attrs=attrs)
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
@@ -206,7 +207,7 @@ def stage_glide(ctx: Context) -> None:
             continue
         sol = res
         sols[label] = sol
-        trajectories[label] = sol.trajectory
+        trajectories[label] = dict(sol.trajectory, converged=sol.converged)
         err = sol.resim_error
         bnd_ok = err is not None and err < 1e-3
         v = ("converged" if sol.converged else "NOT converged") + "; " + (
