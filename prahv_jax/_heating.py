@@ -132,6 +132,7 @@ def sutton_graves_heating_rate(
         5.6
     """
     check_positive("nose_radius", nose_radius, unit="m")
+    check_range("nose_radius", nose_radius, 1e-6, 1e3, unit="m")  # below 1e-6 m sqrt(rho / R_n) overflows
     _check_flight(altitude, speed)
     atm = US1976() if atmosphere is None else atmosphere
     density, _, temperature = _state(atm, altitude)

@@ -170,7 +170,9 @@ def test_fuzz_trim(parts):
     assert_clean(r)
     if r.rc == 0:
         assert abs(r.raw["cm_residual"]) < 1e-8
-        assert abs(r.raw["elevator_deg"]) <= 20.0 + 1e-9
+        argv = r.argv
+        limit = float(argv[argv.index("--elevator-limit-deg") + 1]) if "--elevator-limit-deg" in argv else 20.0
+        assert abs(r.raw["elevator_deg"]) <= limit + 1e-9
 
 
 @FUZZ
