@@ -42,6 +42,25 @@ def _to_jsonable(obj):
     return obj
 
 
+def _non_finite_keys(obj, prefix: str = "") -> list[str]:
+    """Dotted keys of every non-finite number inside a result dict (empty when all are finite)."""
+    bad: list[str] = []
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            bad += _non_finite_keys(v, f"{prefix}{k}.")
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            bad += _non_finite_keys(v, f"{prefix}{i}.")
+    elif isinstance(obj, (float, np.floating, np.ndarray, np.generic)) or type(obj).__module__.startswith("jax"):
+        try:
+            arr = np.asarray(obj, dtype=float)
+        except (TypeError, ValueError):
+            return bad
+        if not np.all(np.isfinite(arr)):
+            bad.append(prefix.rstrip("."))
+    return bad
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full ``prahv`` argument parser with every discovered subcommand."""
     parser = _ArgumentParser(prog="prahv", description="PRAHV hypersonic vehicle model in JAX.")
@@ -77,11 +96,20 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
+        for key, value in vars(args).items():
+            # argparse stores [] for "--opt=--" (it strips the "--"); no option here takes a list.
+            if isinstance(value, list) and not value:
+                raise PrahvInputError(f"--{key.replace('_', '-')} needs a value")
         import jax
 
         jax.config.update("jax_enable_x64", not args.float32)
         result = args.func(args)
         if result is not None:
+            bad = _non_finite_keys(result)
+            if bad and not getattr(args, "exit_status", 0):
+                # A result that claims success never carries NaN/inf: report it as a failure.
+                args.exit_status = 1
+                print(f"prahv: failed: non-finite values in the result: {', '.join(bad[:5])}", file=sys.stderr)
             if getattr(args, "json", False):
                 print(json.dumps(_to_jsonable(result)))
             else:

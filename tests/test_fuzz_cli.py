@@ -258,7 +258,7 @@ def test_fuzz_atmosphere(altitude):
         assert r.raw["density_kg_m3"] > 0.0 and r.raw["temperature_K"] > 0.0
 
 
-@pytest.mark.xfail(reason="CPython argparse strips '--' from '--opt=--' and stores []; needs a guard in cli.py", strict=False)
+
 def test_option_value_double_dash_is_an_input_error():
     r = run_cli(["atmosphere", "--json", "--altitude-km=--"])
     assert_clean(r)

@@ -84,6 +84,9 @@ _G = jax.jit(jax.grad(lambda hv: paper_heating_rate(hv[0], hv[1])))
 
 @given(h=st.floats(0.0, 86e3), v=st.floats(300.0, 7000.0))
 def test_gradients_finite_and_match_central_differences(h, v):
+    # The last US76 layer base (84.852 km geopotential) sits at 86.000 km geometric: keep the
+    # central-difference stencil off that kink instead of straddling it.
+    h = min(h, 85_990.0)
     g = np.asarray(_G(jnp.array([h, v])))
     assert np.all(np.isfinite(g))
     hh, dv = 1.0, 1e-3 * v
