@@ -37,7 +37,7 @@ def test_existing_output_needs_force(tmp_path, capsys):
 @pytest.mark.slow
 def test_infeasible_exit_1_with_json(capsys):
     argv = ["glide", "--case", "B(50,10-5,3)", "--qmax-w-m2", "1e5", "--segments", "3", "--nodes", "7", "--steps", "2",
-            "--max-iterations", "15", "--json"]
+            "--max-iterations", "15", "--homotopy", "0", "--json"]
     assert main(argv) == 1
     cap = capsys.readouterr()
     d = json.loads(cap.out)

@@ -29,6 +29,12 @@ def register(subparsers) -> None:
     p.add_argument("--nodes", type=int, default=41, help="alpha nodes, segments x k + 1 (default 41)")
     p.add_argument("--steps", type=int, default=4, help="Tsit5 steps per control interval (default 4)")
     p.add_argument("--max-iterations", type=int, default=200, help="interior-point iteration cap (default 200)")
+    p.add_argument(
+        "--homotopy",
+        type=int,
+        default=4,
+        help="with --qmax-w-m2: stages of the Q_max homotopy from the unlimited optimum (default 4; 0 = cold start)",
+    )
     p.add_argument("--plot", default=None, help="write the Fig. 12-style panels to this PNG")
     p.add_argument("--out", default=None, help="write the trajectory to this NetCDF file")
     add_force_flag(p)
@@ -54,6 +60,8 @@ def run(args) -> dict:
         )
     if args.steps < 1 or args.steps > 50:
         raise PrahvInputError(f"--steps must be in 1..50, got {args.steps}")
+    if args.homotopy < 0 or args.homotopy > 20:
+        raise PrahvInputError(f"--homotopy must be in 0..20, got {args.homotopy}")
     if args.max_iterations < 1:
         raise PrahvInputError(f"--max-iterations must be >= 1, got {args.max_iterations}")
     for path in (args.plot, args.out):
@@ -87,15 +95,15 @@ def run(args) -> dict:
         s_ref_m2=args.s_ref_m2,
     )
     enable_compilation_cache()
-    with tqdm(total=2, desc="glide: compile + solve", file=sys.stderr, disable=None) as bar:
-        sol = solve_glide(
-            problem,
-            n_segments=args.segments,
-            intervals_per_segment=(args.nodes - 1) // args.segments,
-            steps_per_interval=args.steps,
-            options=SolverOptions(max_iterations=args.max_iterations),
-        )
-        bar.update(2)
+    sizes = dict(n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)
+    with tqdm(total=1, desc="glide: compile + solve", file=sys.stderr, disable=None) as bar:
+        if problem.q_max is not None and args.homotopy > 0:
+            from .._trajectory._glide import solve_heating_limited
+
+            sol = solve_heating_limited(problem, steps=args.homotopy, **sizes)
+        else:
+            sol = solve_glide(problem, options=SolverOptions(max_iterations=args.max_iterations), **sizes)
+        bar.update(1)
     result = {"case": problem.boundary.name, "model": args.model, "objective": args.objective}
     result.update(solution_summary(sol))
     if args.out is not None:

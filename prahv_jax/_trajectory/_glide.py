@@ -6,6 +6,7 @@ import os
 import time
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -119,13 +120,18 @@ def solve_glide(
         z0, lam0, mu0 = tr.initial_guess(tf=initial_tf), None, None
         options = options or SolverOptions()
 
-    def run(z0, lam0, mu0):
-        return interior_point(tr.evaluate, tr.derivatives, z0, n_eq=tr.n_eq, n_ineq=tr.n_ineq, lam0=lam0, mu0=mu0, options=options)
+    # the arrays of the transcription (aero coefficients, Q_max) are inputs of the compiled solver,
+    # not constants, so the persistent cache serves e.g. a homotopy in Q_max with one compile
+    dyn, static = eqx.partition(tr, eqx.is_array)
+
+    def run(dyn, z0, lam0, mu0):
+        t = eqx.combine(dyn, static)
+        return interior_point(t.evaluate, t.derivatives, z0, n_eq=t.n_eq, n_ineq=t.n_ineq, lam0=lam0, mu0=mu0, options=options)
 
     t0 = time.perf_counter()
-    compiled = jax.jit(run).lower(z0, lam0, mu0).compile()
+    compiled = jax.jit(run).lower(dyn, z0, lam0, mu0).compile()
     t1 = time.perf_counter()
-    res: NLPResult = jax.block_until_ready(compiled(z0, lam0, mu0))
+    res: NLPResult = jax.block_until_ready(compiled(dyn, z0, lam0, mu0))
     t2 = time.perf_counter()
 
     z = np.asarray(res.z)
@@ -145,7 +151,7 @@ def solve_glide(
             f"KKT error {float(res.dual_error):.2e}"
         )
         if problem.q_max is not None:
-            message += f"; the heating limit {problem.q_max:.3g} W/m^2 may be below what this case can reach"
+            message += f"; the heating limit {float(problem.q_max):.3g} W/m^2 may be below what this case can reach"
     resim = resimulate(tr, res.z) if verify else None
     return GlideSolution(
         converged=converged,
@@ -168,6 +174,51 @@ def solve_glide(
         trajectory=traj,
         resim=resim,
     )
+
+
+def solve_heating_limited(
+    problem: GlideProblem,
+    *,
+    steps: int = 4,
+    base: GlideSolution | None = None,
+    **sizes,
+) -> GlideSolution:
+    """Solve a heating-limited glide by homotopy in Q_max from the unlimited optimum.
+
+    The unlimited problem is solved first (or `base` is used); then Q_max is lowered geometrically
+    from 0.9 x that optimum's peak heating to the requested limit in `steps` solves, each warm
+    started (primal point, multipliers) from the previous one. Q_max is a traced input, so with the
+    persistent compilation cache only the first heating-limited solve compiles.
+
+    Args:
+        problem: a problem with ``q_max`` set.
+        steps: homotopy stages (the last one is the requested Q_max).
+        base: converged solution of the same problem without the heating limit, or None.
+        **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
+
+    Returns:
+        The solution of the last stage (``converged`` refers to the requested Q_max).
+
+    Example:
+        >>> # sol = solve_heating_limited(glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=2.8e6))
+    """
+    if problem.q_max is None:
+        raise PrahvInputError("solve_heating_limited needs a problem with a heating limit (q_max)")
+    q_target = float(problem.q_max)
+    if base is None:
+        base = solve_glide(eqx.tree_at(lambda p: p.q_max, problem, None, is_leaf=lambda x: x is None), verify=False, **sizes)
+    if not base.converged:
+        return solve_glide(problem, **sizes)
+    q_start = max(0.9 * base.peak_heating, q_target)
+    qs = np.geomspace(q_start, q_target, max(1, steps)) if q_start > q_target else np.array([q_target])
+    prev = base
+    sol = base
+    for i, q in enumerate(qs):
+        stage = eqx.tree_at(lambda p: p.q_max, problem, jnp.asarray(float(q)), is_leaf=lambda x: x is None)
+        sol = solve_glide(stage, warm_start=prev, verify=(i == len(qs) - 1), **sizes)
+        if sol.converged:
+            prev = sol
+    return sol
 
 
 def solution_summary(sol: GlideSolution) -> dict:
@@ -245,14 +296,10 @@ def table3_results(
     for name, q, lim in it:
         prob = glide_problem(aero, name, q_max_w_m2=q, elevator_limit_deg=lim, objective=objective)
         sizes = dict(n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
-        sol = solve_glide(prob, **sizes)
-        if not sol.converged and q is not None:
-            # homotopy: start the heating-limited problem from the unlimited optimum
-            base = done.get((name, lim))
-            if base is None:
-                base = solve_glide(glide_problem(aero, name, elevator_limit_deg=lim, objective=objective), **sizes, verify=False)
-            if base.converged:
-                sol = solve_glide(prob, **sizes, warm_start=base)
+        if q is None:
+            sol = solve_glide(prob, **sizes)
+        else:  # homotopy in Q_max from the unlimited optimum (a cold start does not converge)
+            sol = solve_heating_limited(prob, base=done.get((name, lim)), **sizes)
         if q is None:
             done[(name, lim)] = sol
         s = solution_summary(sol)

@@ -36,7 +36,7 @@ def trajectory_dataset(sol):
         case=p.boundary.name, objective=p.objective, converged=int(sol.converged), final_time_s=sol.final_time,
         path_length_m=sol.path_length, range_m=sol.range, peak_heating_w_m2=sol.peak_heating,
         max_constraint_violation=sol.max_constraint_violation, iterations=sol.iterations,
-        q_max_w_m2=-1.0 if p.q_max is None else p.q_max,
+        q_max_w_m2=-1.0 if p.q_max is None else float(p.q_max),
         elevator_limit_rad=-1.0 if p.elevator_limit is None else p.elevator_limit,
     )
     ds.attrs.update(_provenance(sol))

@@ -23,10 +23,12 @@ from __future__ import annotations
 import re
 
 import equinox as eqx
+import jax.numpy as jnp
 
 from .. import constants as c
 from .. import units
 from .._aero._model import AbstractAeroModel
+from .._custom_types import Array, Float
 from .._atmosphere import US1976
 from .._dynamics import Vehicle
 from .._errors import PrahvInputError
@@ -132,7 +134,8 @@ class GlideProblem(eqx.Module):
         alpha_limit: |alpha| bound [rad] (paper: 10 deg).
         ceiling: altitude ceiling [m] (paper: 60 km).
         mach_max: upper speed bound as local Mach [-] (paper: 10).
-        q_max: heating limit [W/m^2] (Eq. 10) or None.
+        q_max: heating limit [W/m^2] (Eq. 10) as a 0-d array, or None (a traced leaf, so a sweep
+            or homotopy in Q_max reuses one compiled solver).
         elevator_limit: |trim elevator| limit [rad] or None (the paper sets none).
         heating_coefficient: Eq. 10 constant in W/m^2 units [-].
         trim_iterations: Newton iterations of the pitch trim inside the dynamics.
@@ -150,7 +153,7 @@ class GlideProblem(eqx.Module):
     alpha_limit: float = eqx.field(static=True, default=c.PAPER_GLIDE_ALPHA_LIMIT_DEG * units.DEG)
     ceiling: float = eqx.field(static=True, default=c.PAPER_GLIDE_CEILING_M)
     mach_max: float = eqx.field(static=True, default=c.PAPER_GLIDE_MACH_MAX)
-    q_max: float | None = eqx.field(static=True, default=None)
+    q_max: Float[Array, ""] | None = None
     elevator_limit: float | None = eqx.field(static=True, default=None)
     heating_coefficient: float = eqx.field(static=True, default=c.PAPER_HEATING_COEFF_SI)
     trim_iterations: int = eqx.field(static=True, default=8)
@@ -205,6 +208,6 @@ def glide_problem(
         vehicle=vehicle,
         boundary=boundary,
         objective=objective,
-        q_max=None if q_max_w_m2 is None else float(q_max_w_m2),
+        q_max=None if q_max_w_m2 is None else jnp.asarray(float(q_max_w_m2)),
         elevator_limit=None if elevator_limit_deg is None else float(elevator_limit_deg) * units.DEG,
     )

@@ -66,7 +66,8 @@ def plot_glide(solutions, path, *, labels=None, force: bool = False, title: str 
         ax[5].plot(t, np.asarray(tr["heating"]).ravel() / 1e6, "-", color=col, lw=1.2)
         ax[5].set_ylabel("nose heating q_w [MW/m^2]")
         if p.q_max is not None:
-            ax[5].axhline(p.q_max / 1e6, color=col, ls=":", lw=1.0, label=f"Q_max = {p.q_max / 1e6:g} MW/m^2")
+            qm = float(p.q_max) / 1e6
+            ax[5].axhline(qm, color=col, ls=":", lw=1.0, label=f"Q_max = {qm:g} MW/m^2")
         if p.elevator_limit is not None:
             for s_ in (1, -1):
                 ax[4].axhline(s_ * p.elevator_limit / units.DEG, color=col, ls=":", lw=1.0)
