@@ -37,6 +37,7 @@ class Settings:
         design_quick: run the design studies on their small settings.
         glide_verify: re-simulate each optimum with PCHIP alpha and an adaptive solver.
         glide_workers: worker processes solving glide cases side by side (compilation-bound).
+        design_studies: which design studies run ("nose", "calibrate", "glide").
     """
 
     quick: bool
@@ -51,6 +52,7 @@ class Settings:
     design_quick: bool
     glide_verify: bool = True
     glide_workers: int = 1
+    design_studies: tuple[str, ...] = ("nose", "calibrate", "glide")
 
 
 def settings_for(quick: bool) -> Settings:
@@ -73,7 +75,7 @@ def settings_for(quick: bool) -> Settings:
         return Settings(
             quick=True, resolution="coarse", grid="coarse", glide_cases=(TABLE3_CASES[0],), glide_heating_case=None,
             glide_elevator_limit_deg=None, glide_segments=4, glide_intervals=2, glide_steps=2, design_quick=True,
-            glide_verify=False,
+            glide_verify=False, design_studies=("nose", "calibrate"),
         )
     del c
     return Settings(

@@ -54,7 +54,8 @@ def stage_design(ctx: Context) -> None:
              "checked against central differences. Run here on the studies' quick settings." if quick else
              "Studies beyond the paper, made possible by the differentiable chain (exact gradients, checked against central differences).")
     errors = []
-    compare = _optional(".._design._nose", "compare_pressure_models")
+    wanted = ctx.settings.design_studies
+    compare = _optional(".._design._nose", "compare_pressure_models") if "nose" in wanted else None
     if compare is not None:
         try:
             res = compare(quick=quick)
@@ -79,7 +80,7 @@ def stage_design(ctx: Context) -> None:
             ctx.add_figure(sec, png, "CD against the nose exponent n with the optimum of each pressure model and the literature values")
         except Exception as exc:  # noqa: BLE001
             errors.append(f"minimum-drag nose: {one_line(exc)}")
-    recover = _optional(".._design._calibrate", "recover_geometry")
+    recover = _optional(".._design._calibrate", "recover_geometry") if "calibrate" in wanted else None
     if recover is not None:
         try:
             r = recover(quick=quick)
@@ -100,7 +101,7 @@ def stage_design(ctx: Context) -> None:
                 ctx.add_figure(sec, png, "Geometry recovery: RMS mismatch to Eq. 9 before and after the fit, and the cost history")
         except Exception as exc:  # noqa: BLE001
             errors.append(f"geometry recovery: {one_line(exc)}")
-    glide = _optional(".._design._glide", "longer_glide")
+    glide = _optional(".._design._glide", "longer_glide") if "glide" in wanted else None
     if glide is not None:
         try:
             r = glide(quick=quick)
@@ -118,6 +119,8 @@ def stage_design(ctx: Context) -> None:
                 ctx.add_figure(sec, png, "Longer glide: path-length history and trimmed alpha/elevator of the baseline and the optimum")
         except Exception as exc:  # noqa: BLE001
             errors.append(f"longer glide: {one_line(exc)}")
+    if "glide" not in wanted:
+        sec.text("The longer-glide study (B(30,10-5,5) path length over fin size and nose exponent) runs in the full report only.")
     if compare is None and recover is None and glide is None:
         raise RuntimeError("no design study found in prahv_jax._design")
     if errors:
