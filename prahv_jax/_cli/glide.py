@@ -32,8 +32,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "--homotopy",
         type=int,
-        default=4,
-        help="with --qmax-w-m2: stages of the Q_max homotopy from the unlimited optimum (default 4; 0 = cold start)",
+        default=10,
+        help="with --qmax-w-m2: stages of the Q_max homotopy from the unlimited optimum (default 10; 0 = cold start)",
     )
     p.add_argument("--plot", default=None, help="write the Fig. 12-style panels to this PNG")
     p.add_argument("--out", default=None, help="write the trajectory to this NetCDF file")

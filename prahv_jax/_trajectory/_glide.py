@@ -179,14 +179,14 @@ def solve_glide(
 def solve_heating_limited(
     problem: GlideProblem,
     *,
-    steps: int = 4,
+    steps: int = 10,
     base: GlideSolution | None = None,
     **sizes,
 ) -> GlideSolution:
     """Solve a heating-limited glide by homotopy in Q_max from the unlimited optimum.
 
     The unlimited problem is solved first (or `base` is used); then Q_max is lowered geometrically
-    from 0.9 x that optimum's peak heating to the requested limit in `steps` solves, each warm
+    from 0.95 x that optimum's peak heating to the requested limit in `steps` solves, each warm
     started (primal point, multipliers) from the previous one. Q_max is a traced input, so with the
     persistent compilation cache only the first heating-limited solve compiles.
 
@@ -209,7 +209,7 @@ def solve_heating_limited(
         base = solve_glide(eqx.tree_at(lambda p: p.q_max, problem, None, is_leaf=lambda x: x is None), verify=False, **sizes)
     if not base.converged:
         return solve_glide(problem, **sizes)
-    q_start = max(0.9 * base.peak_heating, q_target)
+    q_start = max(0.95 * base.peak_heating, q_target)
     qs = np.geomspace(q_start, q_target, max(1, steps)) if q_start > q_target else np.array([q_target])
     prev = base
     sol = base
