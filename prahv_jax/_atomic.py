@@ -13,6 +13,13 @@ from pathlib import Path
 from ._errors import PrahvInputError
 
 
+def _current_umask() -> int:
+    """The process umask (read by setting and restoring it)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def check_overwrite(path: str | os.PathLike, *, force: bool) -> Path:
     """Refuse to overwrite an existing file unless `force` is set.
 
@@ -56,6 +63,8 @@ def atomic_path(path: str | os.PathLike):
     os.close(fd)
     try:
         yield Path(tmp)
+        # mkstemp creates 0600 files; give the result the permissions a plain open() would.
+        os.chmod(tmp, 0o666 & ~_current_umask())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
