@@ -36,13 +36,16 @@ def test_existing_output_needs_force(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_infeasible_exit_1_with_json(capsys):
-    argv = ["glide", "--case", "B(50,10-5,3)", "--qmax-w-m2", "1e5", "--segments", "3", "--nodes", "7", "--steps", "2",
-            "--max-iterations", "15", "--homotopy", "0", "--json"]
+    # Q_max = 1e5 W/m^2 is below the heating of the fixed initial state (50 km, Mach 10), so the
+    # problem is infeasible whatever the trajectory: reported at once (no solver compile), exit 1.
+    # The solver's own not-converged path is tested in tests/test_trajectory_solver.py.
+    argv = ["glide", "--case", "B(50,10-5,3)", "--qmax-w-m2", "1e5", "--segments", "1", "--nodes", "2", "--steps", "1", "--json"]
     assert main(argv) == 1
     cap = capsys.readouterr()
     d = json.loads(cap.out)
-    assert d["converged"] is False and d["max_constraint_violation"] > 1e-6
+    assert d["converged"] is False and d["max_constraint_violation"] > 1e-6 and d["iterations"] == 0
     for key in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2", "resim_final_altitude_m",
                 "resim_final_mach", "iterations", "compile_seconds", "solve_seconds"):
         assert key in d
-    assert "not converged" in cap.err
+    assert "not converged" in cap.err and "infeasible" in cap.err and "initial state" in cap.err
+    assert "Q_max >= " in d["message"]

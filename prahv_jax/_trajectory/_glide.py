@@ -120,6 +120,10 @@ def solve_glide(
         z0, lam0, mu0 = tr.initial_guess(tf=initial_tf), None, None
         options = options or SolverOptions()
 
+    infeasible = boundary_heating_infeasibility(problem)
+    if infeasible is not None:  # no solve can help: report at once (exit 1 in the CLI)
+        return _unsolved(tr, z0, f"not converged: infeasible: {infeasible}")
+
     # the arrays of the transcription (aero coefficients, Q_max) are inputs of the compiled solver,
     # not constants, so the persistent cache serves e.g. a homotopy in Q_max with one compile
     dyn, static = eqx.partition(tr, eqx.is_array)
@@ -176,6 +180,68 @@ def solve_glide(
     )
 
 
+def boundary_heating_infeasibility(problem: GlideProblem) -> str | None:
+    """Why a heating limit is infeasible at the fixed end states, or None.
+
+    The initial and final altitude and speed are fixed, so if Eq. 10 heating there exceeds Q_max no
+    trajectory can meet the limit (heating is continuous in time).
+
+    Args:
+        problem: the glide problem.
+
+    Returns:
+        One line naming the offending end state and the smallest feasible Q_max [W/m^2], or None.
+
+    Example:
+        >>> from prahv_jax import paper_model
+        >>> from prahv_jax._trajectory._problem import glide_problem
+        >>> boundary_heating_infeasibility(glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=1e5))[:28]
+        'the initial state (h 50.0 km'
+    """
+    if problem.q_max is None:
+        return None
+    tr = Transcription(problem, n_segments=1, intervals_per_segment=1, steps_per_interval=1)
+    b = problem.boundary
+    q_max = float(problem.q_max)
+    ends = (("initial", b.h0, b.v0), ("final", b.hf, b.vf))
+    qs = [float(tr.heating(jnp.asarray(h), jnp.asarray(v))) for _, h, v in ends]
+    for (name, h, v), q in zip(ends, qs):
+        if q > q_max:
+            return (
+                f"the {name} state (h {h / units.KM:.1f} km, v {v:.0f} m/s) already heats at {q:.3g} W/m^2 > Q_max "
+                f"{q_max:.3g} W/m^2 (Eq. 10); this case needs Q_max >= {max(qs):.3g} W/m^2"
+            )
+    return None
+
+
+def _unsolved(tr: Transcription, z0, message: str) -> GlideSolution:
+    """A not-converged `GlideSolution` at the start point z0, without running the solver."""
+    traj = {k: np.asarray(v) for k, v in eqx.filter_jit(lambda t, z: t.trajectory(z))(tr, z0).items()}
+    _, c, g = eqx.filter_jit(lambda t, z: t.evaluate(z))(tr, z0)
+    viol = float(jnp.maximum(jnp.max(jnp.abs(c)), jnp.max(jnp.maximum(g, 0.0))))
+    return GlideSolution(
+        converged=False,
+        message=message,
+        status="not converged",
+        final_time=float(traj["final_time"]),
+        path_length=float(traj["path"][-1, -1]),
+        range=float(traj["range"][-1, -1]),
+        peak_heating=float(np.max(traj["heating"])),
+        peak_elevator=float(np.max(np.abs(traj["elevator"]))),
+        max_constraint_violation=viol,
+        kkt_error=float("nan"),
+        iterations=0,
+        compile_seconds=0.0,
+        solve_seconds=0.0,
+        z=np.asarray(z0),
+        lam=np.zeros(tr.n_eq),
+        mu=np.zeros(tr.n_ineq),
+        transcription=tr,
+        trajectory=traj,
+        resim=None,
+    )
+
+
 def solve_heating_limited(
     problem: GlideProblem,
     *,
@@ -205,6 +271,8 @@ def solve_heating_limited(
     if problem.q_max is None:
         raise PrahvInputError("solve_heating_limited needs a problem with a heating limit (q_max)")
     q_target = float(problem.q_max)
+    if boundary_heating_infeasibility(problem) is not None:
+        return solve_glide(problem, **sizes)  # reports the infeasibility without solving
     if base is None:
         base = solve_glide(eqx.tree_at(lambda p: p.q_max, problem, None, is_leaf=lambda x: x is None), verify=False, **sizes)
     if not base.converged:
