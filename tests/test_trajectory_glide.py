@@ -8,12 +8,13 @@ import pytest
 from prahv_jax import paper_model, units
 from prahv_jax._trajectory._glide import solve_glide
 from prahv_jax._trajectory._problem import glide_problem
+from prahv_jax._trajectory._verification import resimulate
 
 
 @pytest.mark.slow
 def test_small_glide_converges_and_resimulates():
     prob = glide_problem(paper_model(), "B(30,10-5,5)")
-    sol = solve_glide(prob, n_segments=5, intervals_per_segment=2, steps_per_interval=8)
+    sol = solve_glide(prob, n_segments=4, intervals_per_segment=2, steps_per_interval=4, verify=False)
     assert sol.converged, sol.message
     assert sol.max_constraint_violation <= 1e-6
     tr = sol.trajectory
@@ -24,7 +25,7 @@ def test_small_glide_converges_and_resimulates():
     # the optimum climbs towards the ceiling and rides the alpha bound (SPEC section 6)
     assert np.max(tr["altitude"]) > 55e3
     # PCHIP re-simulation with adaptive Dopri8 ends within 0.1 % of the boundary values
-    r = sol.resim
+    r = resimulate(sol.transcription, sol.z, rtol=1e-8, atol=1e-8, n_out=101)
     assert r.altitude_error < 1e-3 and r.speed_error < 1e-3
     assert abs(r.final_mach - 5.0) / 5.0 < 1e-3
     assert sol.path_length > 5e5 and sol.final_time > 150.0

@@ -16,7 +16,7 @@ from .._errors import PrahvInputError
 from ._problem import GlideProblem
 from ._solver import NLPResult, SolverOptions, interior_point
 from ._transcription import DIST_SCALE, Transcription
-from ._verification import Resimulation, resimulate
+from ._verification import Resimulation, evaluate_of, resimulate, trajectory_of
 
 
 class GlideSolution(NamedTuple):
@@ -139,7 +139,7 @@ def solve_glide(
     t2 = time.perf_counter()
 
     z = np.asarray(res.z)
-    traj = {k: np.asarray(v) for k, v in tr.trajectory(res.z).items()}
+    traj = {k: np.asarray(v) for k, v in trajectory_of(tr, res.z).items()}
     converged = bool(res.converged)
     viol = float(res.violation)
     status = "acceptable" if bool(res.acceptable) else "optimal"
@@ -216,8 +216,8 @@ def boundary_heating_infeasibility(problem: GlideProblem) -> str | None:
 
 def _unsolved(tr: Transcription, z0, message: str) -> GlideSolution:
     """A not-converged `GlideSolution` at the start point z0, without running the solver."""
-    traj = {k: np.asarray(v) for k, v in eqx.filter_jit(lambda t, z: t.trajectory(z))(tr, z0).items()}
-    _, c, g = eqx.filter_jit(lambda t, z: t.evaluate(z))(tr, z0)
+    traj = {k: np.asarray(v) for k, v in trajectory_of(tr, z0).items()}
+    _, c, g = evaluate_of(tr, z0)
     viol = float(jnp.maximum(jnp.max(jnp.abs(c)), jnp.max(jnp.maximum(g, 0.0))))
     return GlideSolution(
         converged=False,

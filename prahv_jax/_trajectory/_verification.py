@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -74,6 +75,18 @@ def pchip_control(t: Float[Array, " m"], alpha: Float[Array, " m"]):
     return breaks, coef, evaluate
 
 
+@eqx.filter_jit
+def trajectory_of(transcription, z):
+    """`Transcription.trajectory` compiled once per transcription structure (sizes, static options)."""
+    return transcription.trajectory(z)
+
+
+@eqx.filter_jit
+def evaluate_of(transcription, z):
+    """`Transcription.evaluate` compiled once per transcription structure."""
+    return transcription.evaluate(z)
+
+
 def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, atol: float = 1e-10, n_out: int = 401) -> Resimulation:
     """Re-simulate the PCHIP-interpolated optimal control with adaptive Dopri8.
 
@@ -90,7 +103,7 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
         >>> # r = resimulate(tr, solution.z); r.altitude_error < 1e-3
     """
     tr = transcription
-    traj = tr.trajectory(z)
+    traj = trajectory_of(tr, z)
     t = np.asarray(traj["time"]).ravel()
     a = np.asarray(traj["alpha"]).ravel()
     keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, t[-1])])
@@ -124,7 +137,7 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
     hf, vf = out[-1, 0], out[-1, 1]
     a_f = float(tr.problem.vehicle.atmosphere(hf).speed_of_sound)
     dev = np.abs(dense[:, :3] - np.stack([np.asarray(traj[k]).ravel()[keep] for k in ("altitude", "speed", "flight_path_angle")], -1)).max(0)
-    _, c, _ = tr.evaluate(z)
+    _, c, _ = evaluate_of(tr, z)
     cont = np.abs(np.asarray(c)[: 3 * tr.n_segments].reshape(-1, 3)).max(0) * np.array([1e4, 1e3, 1.0])
     return Resimulation(
         time=np.asarray(ts_out),
