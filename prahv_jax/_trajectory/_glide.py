@@ -69,6 +69,25 @@ def enable_compilation_cache(path: str | None = None) -> str:
     return path
 
 
+_COMPILED: dict = {}
+"""In-process cache of compiled solvers: a homotopy re-solves the same structure with new arrays."""
+
+
+def _compiled_solver(run, static, options, args):
+    """Compile ``run(*args)`` once per (transcription structure, options, argument shapes)."""
+    leaves, treedef = jax.tree_util.tree_flatten(args)
+    try:
+        key = (static, options, treedef, tuple((np.shape(x), np.result_type(x).str) for x in leaves))
+        hash(key)
+    except TypeError:  # an unhashable static part: no caching
+        return jax.jit(run).lower(*args).compile()
+    if key not in _COMPILED:
+        if len(_COMPILED) >= 16:
+            _COMPILED.pop(next(iter(_COMPILED)))
+        _COMPILED[key] = jax.jit(run).lower(*args).compile()
+    return _COMPILED[key]
+
+
 def solve_glide(
     problem: GlideProblem,
     *,
@@ -133,7 +152,7 @@ def solve_glide(
         return interior_point(t.evaluate, t.derivatives, z0, n_eq=t.n_eq, n_ineq=t.n_ineq, lam0=lam0, mu0=mu0, options=options)
 
     t0 = time.perf_counter()
-    compiled = jax.jit(run).lower(dyn, z0, lam0, mu0).compile()
+    compiled = _compiled_solver(run, static, options, (dyn, z0, lam0, mu0))
     t1 = time.perf_counter()
     res: NLPResult = jax.block_until_ready(compiled(dyn, z0, lam0, mu0))
     t2 = time.perf_counter()
