@@ -169,6 +169,8 @@ def solve_glide(
         )
     else:
         why = "line search failed" if bool(res.failed) else f"iteration limit {options.max_iterations} reached"
+        if not np.isfinite(viol):
+            why += " (the iterate became NaN)"
         message = (
             f"not converged: {why}; scaled constraint violation {viol:.2e} (needs <= {options.constraint_tol:g}), "
             f"KKT error {float(res.dual_error):.2e}"
@@ -266,6 +268,7 @@ def solve_heating_limited(
     *,
     steps: int = 10,
     base: GlideSolution | None = None,
+    verify: bool = True,
     **sizes,
 ) -> GlideSolution:
     """Solve a heating-limited glide by homotopy in Q_max from the unlimited optimum.
@@ -279,6 +282,7 @@ def solve_heating_limited(
         problem: a problem with ``q_max`` set.
         steps: homotopy stages (the last one is the requested Q_max).
         base: converged solution of the same problem without the heating limit, or None.
+        verify: run the PCHIP re-simulation check on the returned solution.
         **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
 
     Returns:
@@ -302,9 +306,11 @@ def solve_heating_limited(
     sol = base
     for i, q in enumerate(qs):
         stage = eqx.tree_at(lambda p: p.q_max, problem, jnp.asarray(float(q)), is_leaf=lambda x: x is None)
-        sol = solve_glide(stage, warm_start=prev, verify=(i == len(qs) - 1), **sizes)
+        sol = solve_glide(stage, warm_start=prev, verify=False, **sizes)
         if sol.converged:
             prev = sol
+    if verify:
+        sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
     return sol
 
 
