@@ -34,7 +34,6 @@ def test_existing_output_needs_force(tmp_path, capsys):
     assert out.read_text() == "old"
 
 
-@pytest.mark.slow
 def test_infeasible_exit_1_with_json(capsys):
     # Q_max = 1e5 W/m^2 is below the heating of the fixed initial state (50 km, Mach 10), so the
     # problem is infeasible whatever the trajectory: reported at once (no solver compile), exit 1.
