@@ -5,7 +5,9 @@
 One JSON line per case: compile_seconds (tracing + XLA of the whole interior-point loop, one
 program), solve_seconds (the compiled solve, block_until_ready), iterations and the optimum.
 JAX's persistent compilation cache is disabled here unless ``--cache`` is given, so compile
-times are cold.
+times are cold. Cases with a heating or elevator limit are solved by continuation from the
+unlimited optimum (`solve_by_continuation`); their compile/solve figures are the final stage's and
+``wall_seconds`` is the whole chain (all stages, compiles and the re-simulation).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
@@ -34,7 +37,8 @@ def main(argv=None):
     jax.config.update("jax_enable_x64", True)
     from prahv_jax import constants as c
     from prahv_jax import paper_model
-    from prahv_jax._trajectory._glide import enable_compilation_cache, solution_summary, solve_glide
+    from prahv_jax._trajectory._continuation import solve_by_continuation
+    from prahv_jax._trajectory._glide import enable_compilation_cache, solution_summary
     from prahv_jax._trajectory._problem import TABLE3_CASES, glide_problem
 
     if args.cache:
@@ -45,12 +49,15 @@ def main(argv=None):
         cases = [(n.strip(), None) for n in args.cases.split(";")]
     for name, q in cases:
         prob = glide_problem(paper_model(), name, q_max_w_m2=q, elevator_limit_deg=args.elevator_limit_deg)
-        sol = solve_glide(prob, n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)
+        t0 = time.perf_counter()
+        sol = solve_by_continuation(prob, n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)
+        wall = time.perf_counter() - t0
         s = solution_summary(sol)
         print(json.dumps({"benchmark": "glide", "case": name, "q_max_w_m2": q, "elevator_limit_deg": args.elevator_limit_deg,
                           "segments": args.segments, "nodes": args.nodes, "steps": args.steps,
                           **{k: s[k] for k in ("converged", "iterations", "compile_seconds", "solve_seconds", "final_time_s",
-                                                "path_length_m", "range_m", "peak_heating_w_m2", "max_constraint_violation")}}), flush=True)
+                                                "path_length_m", "range_m", "peak_heating_w_m2", "max_constraint_violation")},
+                          "wall_seconds": wall}), flush=True)
 
 
 if __name__ == "__main__":

@@ -76,8 +76,13 @@ def paper_coefficients_casadi(mach, a_deg, d_deg, h_km):
     return poly(P.PAPER_BASIS_CL, P.PAPER_COEF_A), poly(P.PAPER_BASIS_CD, P.PAPER_COEF_B), poly(P.PAPER_BASIS_CM, P.PAPER_COEF_C)
 
 
-def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objective="path", intervals=60, degree=3, mass=900.0):
-    """Solve the glide with CasADi + IPOPT (LGR collocation); returns a dict of results."""
+def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objective="path", intervals=60, degree=3, mass=900.0,
+                      return_trajectory=False):
+    """Solve the glide with CasADi + IPOPT (LGR collocation); returns a dict of results.
+
+    With ``return_trajectory`` the dict also holds ``trajectory``: time [s], h [m], v [m/s], gamma [rad],
+    alpha [rad] at the collocation points (not JSON-serialisable; pop it before printing).
+    """
     import casadi as ca
 
     from prahv_jax import constants as c
@@ -118,6 +123,8 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     opti = ca.Opti()
     qlim = opti.parameter()
     opti.set_value(qlim, 1e12 if q_max is None else q_max)
+    elim = opti.parameter()
+    opti.set_value(elim, 60.0 * deg if elevator_limit_deg is None else elevator_limit_deg * deg)
     tf = opti.variable()
     opti.subject_to(opti.bounded(10.0, tf, 5000.0))
     opti.set_initial(tf, 300.0)
@@ -145,7 +152,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
             opti.subject_to(opti.bounded(-10 * deg, ac[j - 1], 10 * deg))
             opti.subject_to(opti.bounded(-60 * deg, dc[j - 1], 60 * deg))
             if elevator_limit_deg is not None:
-                opti.subject_to(opti.bounded(-elevator_limit_deg * deg, dc[j - 1], elevator_limit_deg * deg))
+                opti.subject_to(opti.bounded(-elim, dc[j - 1], elim))
             last = (k == intervals - 1) and (j == degree)
             if not last:
                 opti.subject_to(opti.bounded(0.0, xc[j - 1][0], c.PAPER_GLIDE_CEILING_M / 1e4))
@@ -174,17 +181,19 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     opti.minimize(-J)
     opti.solver("ipopt", {"print_time": False}, {"print_level": int(os.environ.get("IPOPT_PRINT", "0")), "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
     t0 = time.perf_counter()
-    if q_max is None:
+    if q_max is None and elevator_limit_deg is None:
         sol = opti.solve()
     else:
         try:
             sol = opti.solve()
         except RuntimeError:
-            # homotopy, as for the JAX solver: solve without the limit, then add it from there
+            # continuation, as for the JAX solver: solve without the limits, then add them from there
             opti.set_value(qlim, 1e12)
+            opti.set_value(elim, 60.0 * deg)
             base = opti.solve()
             opti.set_initial(base.value_variables())
-            opti.set_value(qlim, q_max)
+            opti.set_value(qlim, 1e12 if q_max is None else q_max)
+            opti.set_value(elim, 60.0 * deg if elevator_limit_deg is None else elevator_limit_deg * deg)
             sol = opti.solve()
     wall = time.perf_counter() - t0
     dist = float(sol.value(J)) * 1e6
@@ -197,7 +206,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     w = np.tile(bq[1:], intervals) * tf_v / intervals
     path = float(np.sum(w * v_c))
     rng = float(np.sum(w * v_c * np.cos(st[:, 2])))
-    return {
+    out = {
         "method": "casadi_ipopt_lgr",
         "case": case,
         "intervals": intervals,
@@ -214,6 +223,10 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         "ipopt_status": opti.stats()["return_status"],
         "ipopt_iterations": int(opti.stats()["iter_count"]),
     }
+    if return_trajectory:
+        out["trajectory"] = {"time": np.array(times) * tf_v, "altitude": st[:, 0] * 1e4, "speed": v_c,
+                             "flight_path_angle": st[:, 2], "alpha": al_v}
+    return out
 
 
 def solve_jax(case: str, *, q_max=None, elevator_limit_deg=None, objective="path", segments=10, nodes=41, steps=4):
@@ -222,12 +235,13 @@ def solve_jax(case: str, *, q_max=None, elevator_limit_deg=None, objective="path
 
     jax.config.update("jax_enable_x64", True)
     from prahv_jax import paper_model
-    from prahv_jax._trajectory._glide import solution_summary, solve_glide
+    from prahv_jax._trajectory._continuation import solve_by_continuation
+    from prahv_jax._trajectory._glide import solution_summary
     from prahv_jax._trajectory._problem import glide_problem
 
     t0 = time.perf_counter()
     prob = glide_problem(paper_model(), case, q_max_w_m2=q_max, elevator_limit_deg=elevator_limit_deg, objective=objective)
-    sol = solve_glide(prob, n_segments=segments, intervals_per_segment=(nodes - 1) // segments, steps_per_interval=steps)
+    sol = solve_by_continuation(prob, n_segments=segments, intervals_per_segment=(nodes - 1) // segments, steps_per_interval=steps)
     wall = time.perf_counter() - t0
     out = {"method": "prahv_jax_shooting_ip", "case": case}
     out.update(solution_summary(sol))

@@ -158,7 +158,9 @@ from ._trajectory._verification import Resimulation as Resimulation
 from ._trajectory._glide import solve_glide as solve_glide
 from ._trajectory._glide import GlideSolution as GlideSolution
 from ._trajectory._glide import solution_summary as solution_summary
-from ._trajectory._glide import table3_results as table3_results
+from ._trajectory._continuation import solve_by_continuation as solve_by_continuation
+from ._trajectory._continuation import solve_heating_limited as solve_heating_limited
+from ._trajectory._continuation import table3_results as table3_results
 from ._trajectory._io import save_trajectory as save_trajectory
 
 # --- design -------------------------------------------------------------------------------

@@ -33,7 +33,8 @@ def register(subparsers) -> None:
         "--homotopy",
         type=int,
         default=10,
-        help="with --qmax-w-m2: stages of the Q_max homotopy from the unlimited optimum (default 10; 0 = cold start)",
+        help="with --qmax-w-m2 or --elevator-limit-deg: solve from the unlimited optimum, lowering Q_max in this many stages "
+        "(default 10; 0 = cold start from straight lines)",
     )
     p.add_argument("--plot", default=None, help="write the Fig. 12-style panels to this PNG")
     p.add_argument("--out", default=None, help="write the trajectory to this NetCDF file")
@@ -97,10 +98,10 @@ def run(args) -> dict:
     enable_compilation_cache()
     sizes = dict(n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)
     with tqdm(total=1, desc="glide: compile + solve", file=sys.stderr, disable=None) as bar:
-        if problem.q_max is not None and args.homotopy > 0:
-            from .._trajectory._glide import solve_heating_limited
+        if (problem.q_max is not None or problem.elevator_limit is not None) and args.homotopy > 0:
+            from .._trajectory._continuation import solve_by_continuation
 
-            sol = solve_heating_limited(problem, steps=args.homotopy, **sizes)
+            sol = solve_by_continuation(problem, heating_steps=args.homotopy, **sizes)
         else:
             sol = solve_glide(problem, options=SolverOptions(max_iterations=args.max_iterations), **sizes)
         bar.update(1)

@@ -109,13 +109,14 @@ def solve_case(spec: dict) -> CaseResult:
 
         enable_compilation_cache(spec["cache_dir"])
     from .._fit._paper import paper_model
-    from .._trajectory._glide import solve_glide
+    from .._trajectory._continuation import solve_by_continuation
     from .._trajectory._problem import glide_problem
 
     t0 = time.perf_counter()
     prob = glide_problem(paper_model(), spec["case"], q_max_w_m2=spec["q_max"], elevator_limit_deg=spec["elevator_limit_deg"])
-    sol = solve_glide(prob, n_segments=spec["segments"], intervals_per_segment=spec["intervals"], steps_per_interval=spec["steps"],
-                      verify=spec["verify"])
+    # limited cases are reached from the unlimited optimum (elevator limit added, Q_max homotopy)
+    sol = solve_by_continuation(prob, n_segments=spec["segments"], intervals_per_segment=spec["intervals"],
+                                steps_per_interval=spec["steps"], verify=spec["verify"])
     r = sol.resim
     return CaseResult(
         label=spec["label"], converged=bool(sol.converged), message=sol.message, final_time=float(sol.final_time),

@@ -196,9 +196,18 @@ def interior_point(
 
     def newton(w, jc, delta, delta_c, rhs):
         k = jnp.block([[w + delta * jnp.eye(n, dtype=dtype), jc.T], [jc, -delta_c * jnp.eye(n_eq, dtype=dtype)]])
-        evals, evecs = jnp.linalg.eigh(k)
+        # symmetric Ruiz equilibration D K D: a congruence, so the inertia is unchanged (Sylvester),
+        # but the barrier terms J_g^T Sigma J_g (up to ~1e10 near active bounds) no longer swamp the
+        # small negative eigenvalues of the constraint block in the eigenvalue threshold below
+        def ruiz(_, d):
+            kd = d[:, None] * k * d[None, :]
+            r = jnp.sqrt(jnp.max(jnp.abs(kd), axis=1))
+            return d / jnp.where(r > 0, r, 1.0)
+
+        d = jax.lax.fori_loop(0, 4, ruiz, jnp.ones(n + n_eq, dtype))
+        evals, evecs = jnp.linalg.eigh(d[:, None] * k * d[None, :])
         good = (jnp.sum(evals > 0) == n) & (jnp.sum(evals < 0) == n_eq) & jnp.all(jnp.abs(evals) > 1e-14 * jnp.max(jnp.abs(evals)))
-        sol = evecs @ ((evecs.T @ rhs) / jnp.where(evals == 0, 1.0, evals))
+        sol = d * (evecs @ ((evecs.T @ (d * rhs)) / jnp.where(evals == 0, 1.0, evals)))
         return good, sol, jnp.min(jnp.abs(evals))
 
     def body(st: IPState) -> IPState:
