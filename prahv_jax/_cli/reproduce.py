@@ -43,9 +43,11 @@ def run(args) -> dict:
         except (ImportError, OSError):
             pass
     result = reproduce(args.out, quick=args.quick, force=args.force, progress=not args.no_progress, stages=stages)
-    if not result["ok"]:
-        import sys
+    import sys
 
+    for line in result.get("not_reproduced", []):
+        print(f"prahv: note: not reproduced: {line}", file=sys.stderr)
+    if not result["ok"]:
         print(f"prahv: failed: stage(s) {', '.join(result['failed'])} failed; see {result['report_md']}", file=sys.stderr)
         args.exit_status = 1
     return result

@@ -112,6 +112,8 @@ class Context:
         files: data files written, (path relative to out, description).
         figures: figure paths relative to out.
         stages: `StageResult` of each stage run so far.
+        not_reproduced: one line per paper result a stage computed but could not reproduce
+            (listed in the report's summary; not a stage failure).
     """
 
     out: Path
@@ -123,6 +125,7 @@ class Context:
     files: list[tuple[str, str]] = dataclasses.field(default_factory=list)
     figures: list[str] = dataclasses.field(default_factory=list)
     stages: list[StageResult] = dataclasses.field(default_factory=list)
+    not_reproduced: list[str] = dataclasses.field(default_factory=list)
 
     def path(self, name: str) -> Path:
         """Absolute path of a file in the output folder (sub-folders created)."""

@@ -75,7 +75,8 @@ def reproduce(
 
     Returns:
         dict with ``ok`` (no stage failed), ``report_md``, ``report_html``, ``stages`` (name,
-        ok, seconds [s], error), ``failed`` (names), ``figures`` and ``files`` (paths relative
+        ok, seconds [s], error), ``failed`` (names), ``not_reproduced`` (one line per paper result
+        computed but not reproduced, e.g. a constrained glide that did not converge), ``figures`` and ``files`` (paths relative
         to `out`), ``seconds`` (total wall time [s]) and ``quick``.
 
     Raises:
@@ -128,6 +129,8 @@ def reproduce(
                   caption="Stages of this run")
     if failed:
         summary.text(f"**{len(failed)} stage(s) failed: {', '.join(failed)}.** Their sections say why; `prahv reproduce` exits with status 1.")
+    if ctx.not_reproduced:
+        summary.text("**Paper results not reproduced in this run** (see their sections): " + "; ".join(ctx.not_reproduced) + ".")
     report.sections.insert(0, report.sections.pop())
     files = report.section("Data files")
     files.table(["file", "content"], ctx.files + [("figures/", f"{len(ctx.figures)} PNG figures"), ("report.md, report.html", "this report")],
@@ -139,6 +142,7 @@ def reproduce(
         "report_html": str(html_),
         "stages": [{"name": s.name, "ok": s.ok, "seconds": s.seconds, "error": s.error or s.skipped} for s in ctx.stages],
         "failed": failed,
+        "not_reproduced": list(ctx.not_reproduced),
         "figures": list(ctx.figures),
         "files": [f for f, _ in ctx.files],
         "seconds": total,

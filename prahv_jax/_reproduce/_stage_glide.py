@@ -165,13 +165,15 @@ def stage_glide(ctx: Context) -> None:
     sec = ctx.report.section("Glide trajectories: Table 3, Figs. 12 and 13")
     sec.text(
         f"Eq. 13 on the paper's Eq. 9 model: m = {c.PAPER_GLIDE_MASS_KG:g} kg, x_cg = 0.7 L, control alpha in [-10, 10] deg, "
-        f"elevator from pitch trim at every instant (no elevator limit, as in the paper), h <= {c.PAPER_GLIDE_CEILING_M / units.KM:g} km, "
+        f"elevator from pitch trim at every instant (no elevator limit, as in the paper, unless stated), h <= {c.PAPER_GLIDE_CEILING_M / units.KM:g} km, "
         "v_f <= v <= Mach 10 (local), gamma free at both ends, free final time, objective min -integral(v dt). Direct multiple "
         f"shooting through diffrax ({s.glide_segments} segments x {s.glide_intervals} control intervals x {s.glide_steps} Tsit5 steps) "
         "and a dense interior-point solver; path constraints on the dense grid. Each optimum is re-simulated with the "
         "PCHIP-interpolated alpha and an adaptive Dopri8 solver (rtol 1e-10), like the paper's ode45 check. The paper prints the "
         "boundary values only (its Figs. 12-13 are missing), so the verdicts check the paper's claims: converged, boundary "
-        "values met by the re-simulation, heating limit respected."
+        "values met by the re-simulation, heating limit respected. Cases with a heating or elevator limit are solved by "
+        "continuation from the unconstrained optimum (elevator limit added in one warm-started solve; Q_max lowered "
+        "geometrically in warm-started stages, a failed stage retried after an extra stage halfway)."
         + (f" Each case is also solved with an elevator limit |elevator| <= {s.glide_elevator_limit_deg:g} deg."
            if s.glide_elevator_limit_deg else "")
         + (" Quick mode: one case only, small settings, no re-simulation." if s.quick else "")
@@ -257,6 +259,13 @@ def stage_glide(ctx: Context) -> None:
                                "(red dashed) against the unconstrained optimum")
     ctx.results["glide"] = {k: {"converged": v.converged, "t_f": v.final_time, "range_km": v.range / units.KM,
                                 "path_km": v.path_length / units.KM, "peak_heating": v.peak_heating} for k, v in sols.items()}
-    if failures or any(not v.converged for v in sols.values()):
-        bad = failures + [f"{k}: {v.message}" for k, v in sols.items() if not v.converged]
+    # constrained cases (heating or elevator limit) that do not converge are results the report
+    # lists as not reproduced; an exception or an unconstrained Table 3 case that fails is a failure
+    constrained = {sp["label"] for sp in specs if sp["q_max"] or sp["elevator_limit_deg"]}
+    for k, v in sols.items():
+        if not v.converged and k in constrained:
+            ctx.not_reproduced.append(f"glide {k}: {v.message}")
+            sec.text(f"**Not reproduced: {k}** -- {v.message}. The row above shows the last iterate, not an optimum.")
+    bad = failures + [f"{k}: {v.message}" for k, v in sols.items() if not v.converged and k not in constrained]
+    if bad:
         raise RuntimeError("glide cases not solved: " + "; ".join(bad))

@@ -38,6 +38,7 @@ import jax.numpy as jnp
 from .._custom_types import Array, Float
 
 _DEBUG = False
+_RUIZ_PASSES = 4
 
 
 class SolverOptions(eqx.Module):
@@ -204,7 +205,7 @@ def interior_point(
             r = jnp.sqrt(jnp.max(jnp.abs(kd), axis=1))
             return d / jnp.where(r > 0, r, 1.0)
 
-        d = jax.lax.fori_loop(0, 4, ruiz, jnp.ones(n + n_eq, dtype))
+        d = jax.lax.fori_loop(0, _RUIZ_PASSES, ruiz, jnp.ones(n + n_eq, dtype))
         evals, evecs = jnp.linalg.eigh(d[:, None] * k * d[None, :])
         good = (jnp.sum(evals > 0) == n) & (jnp.sum(evals < 0) == n_eq) & jnp.all(jnp.abs(evals) > 1e-14 * jnp.max(jnp.abs(evals)))
         sol = d * (evecs @ ((evecs.T @ (d * rhs)) / jnp.where(evals == 0, 1.0, evals)))
