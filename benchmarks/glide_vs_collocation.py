@@ -181,21 +181,30 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     opti.minimize(-J)
     opti.solver("ipopt", {"print_time": False}, {"print_level": int(os.environ.get("IPOPT_PRINT", "0")), "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
     t0 = time.perf_counter()
-    if q_max is None and elevator_limit_deg is None:
-        sol = opti.solve()
-    else:
+    tried = []
+
+    def attempt():
         try:
-            sol = opti.solve()
+            return opti.solve()
         except RuntimeError:
-            # continuation, as for the JAX solver: solve without the limits, then add them from there
-            opti.set_value(qlim, 1e12)
-            opti.set_value(elim, 60.0 * deg)
-            base = opti.solve()
+            tried.append(opti.stats()["return_status"])
+            return None
+
+    sol = attempt()
+    if sol is None and (q_max is not None or elevator_limit_deg is not None):
+        # continuation, as for the JAX solver: solve without the limits, then add them from there
+        opti.set_value(qlim, 1e12)
+        opti.set_value(elim, 60.0 * deg)
+        base = attempt()
+        if base is not None:
             opti.set_initial(base.value_variables())
             opti.set_value(qlim, 1e12 if q_max is None else q_max)
             opti.set_value(elim, 60.0 * deg if elevator_limit_deg is None else elevator_limit_deg * deg)
-            sol = opti.solve()
+            sol = attempt()
     wall = time.perf_counter() - t0
+    if sol is None:  # IPOPT failed from the crude start and by continuation: say so, no optimum
+        return {"method": "casadi_ipopt_lgr", "case": case, "intervals": intervals, "degree": degree, "converged": False,
+                "ipopt_status": " then ".join(tried), "wall_seconds": wall}
     dist = float(sol.value(J)) * 1e6
     tf_v = float(sol.value(tf))
     # the other distance by the same quadrature
@@ -220,7 +229,8 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         "max_altitude_m": float(st[:, 0].max() * 1e4),
         "alpha_at_limit_fraction": float(np.mean(np.abs(al_v) > 9.99 * deg)),
         "wall_seconds": wall,
-        "ipopt_status": opti.stats()["return_status"],
+        "converged": True,
+        "ipopt_status": " then ".join(tried + [opti.stats()["return_status"]]),
         "ipopt_iterations": int(opti.stats()["iter_count"]),
     }
     if return_trajectory:
@@ -271,7 +281,8 @@ def main(argv=None):
         "comparison": args.case,
         "q_max_w_m2": args.qmax_w_m2,
         "elevator_limit_deg": args.elevator_limit_deg,
-        **{f"rel_diff_{k}": (jx[k] - col[k]) / col[k] for k in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2")},
+        **{f"rel_diff_{k}": (jx[k] - col[k]) / col[k] if col.get("converged") and jx.get("converged") else None
+           for k in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2")},
         "casadi_wall_s": col["wall_seconds"],
         "jax_compile_s": jx["compile_seconds"],
         "jax_solve_s": jx["solve_seconds"],
