@@ -192,14 +192,33 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
 
     sol = attempt()
     if sol is None and (q_max is not None or elevator_limit_deg is not None):
-        # continuation, as for the JAX solver: solve without the limits, then add them from there
+        # continuation, as for the JAX solver: solve without the limits, then lower the elevator
+        # limit and Q_max geometrically in warm-started stages (primal and dual values)
         opti.set_value(qlim, 1e12)
         opti.set_value(elim, 60.0 * deg)
-        base = attempt()
-        if base is not None:
-            opti.set_initial(base.value_variables())
-            opti.set_value(qlim, 1e12 if q_max is None else q_max)
-            opti.set_value(elim, 60.0 * deg if elevator_limit_deg is None else elevator_limit_deg * deg)
+        sol = attempt()
+        stages = []
+        if sol is not None and elevator_limit_deg is not None:
+            peak = max(abs(float(sol.value(d_))) for d_ in deltas)
+            stages += [(elim, v) for v in np.geomspace(max(0.98 * peak, elevator_limit_deg * deg), elevator_limit_deg * deg, 4)]
+        if sol is not None and q_max is not None:
+            stages += [(qlim, None)]  # filled in once the elevator stages are done
+        for par, val in stages:
+            if sol is None:
+                break
+            if val is None:
+                peak_q = max(float(sol.value(h_)) for h_ in heats)
+                for vq in np.geomspace(max(0.95 * peak_q, q_max), q_max, 10):
+                    opti.set_initial(sol.value_variables())
+                    opti.set_initial(opti.lam_g, sol.value(opti.lam_g))
+                    opti.set_value(qlim, vq)
+                    sol = attempt()
+                    if sol is None:
+                        break
+                continue
+            opti.set_initial(sol.value_variables())
+            opti.set_initial(opti.lam_g, sol.value(opti.lam_g))
+            opti.set_value(par, val)
             sol = attempt()
     wall = time.perf_counter() - t0
     if sol is None:  # IPOPT failed from the crude start and by continuation: say so, no optimum
@@ -231,6 +250,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         "wall_seconds": wall,
         "converged": True,
         "ipopt_status": " then ".join(tried + [opti.stats()["return_status"]]),
+        "continuation": bool(tried),
         "ipopt_iterations": int(opti.stats()["iter_count"]),
     }
     if return_trajectory:

@@ -17,6 +17,7 @@ from ._errors import PrahvInputError as PrahvInputError
 from ._atmosphere import AbstractAtmosphere as AbstractAtmosphere
 from ._atmosphere import AtmosphereState as AtmosphereState
 from ._atmosphere import US1976 as US1976
+from ._atmosphere import SmoothUS1976 as SmoothUS1976
 from ._atmosphere import geopotential_altitude as geopotential_altitude
 from ._gravity import AbstractGravity as AbstractGravity
 from ._gravity import ConstantGravity as ConstantGravity

@@ -15,6 +15,7 @@ import abc
 import math
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -136,4 +137,67 @@ class US1976(AbstractAtmosphere):
             density=density,
             speed_of_sound=speed_of_sound,
             viscosity=viscosity,
+        )
+
+
+class SmoothUS1976(AbstractAtmosphere):
+    """US Standard Atmosphere 1976 with its lapse-rate corners rounded: a C-infinity variant for optimisers.
+
+    US76 is piecewise (linear temperature in geopotential altitude, layer by layer), so density
+    and speed of sound have kinks (jumps of their altitude derivative) at 11, 20, 32, 47, 51 and
+    71 km. Newton-type trajectory optimisers with exact second derivatives cycle on those kinks
+    (the B(50,10-5,3) glide takes 89 interior-point iterations on US1976, 49 on this model, and its
+    elevator-limited stages only converge here). This model evaluates every layer's analytic US76
+    formula (temperature and log-pressure, extended past the layer) and blends them with logistic
+    weights of width `width` [m] around each layer base (a partition of unity):
+
+    .. math::  T = \\sum_i w_i T_i(H), \\quad \\ln p = \\sum_i w_i \\ln p_i(H), \\quad
+               w_i = \\sigma((H - H_i)/w) - \\sigma((H - H_{i+1})/w).
+
+    The layer formulas agree in value (and ln p in slope) at each base, so away from the corners
+    the model equals US1976 (to 1e-6 relative beyond 4 km from every corner); within a few widths of a corner the temperature and
+    density differ by at most ~0.26 % and the pressure by ~0.01 % (width 300 m, largest at the
+    11 km tropopause; tested in tests/test_atmosphere.py). Above 80 km the same molecular-weight
+    ratio as `US1976` converts the molecular to the kinetic temperature.
+
+    Attributes:
+        width: blending width [m] (default 300).
+
+    Example:
+        >>> atm = SmoothUS1976()
+        >>> round(float(atm(30e3).temperature), 3)  # [K], as US1976 away from the corners
+        226.509
+    """
+
+    width: float = eqx.field(static=True, default=300.0)
+
+    @property
+    def max_altitude(self) -> float:
+        return c.US76_MAX_GEOMETRIC_ALTITUDE_M
+
+    def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
+        z = jnp.asarray(altitude)
+        z = z.astype(jnp.result_type(z.dtype, float))
+        h = geopotential_altitude(z)[..., None]
+        hb, tb, lb, pb = (jnp.asarray(x, z.dtype) for x in (_HB, _TB, _LB, _PB))
+        dh = h - hb
+        # each layer's formula extended past the layer (clipped far away, where its weight is ~0)
+        t_i = jnp.maximum(tb + lb * dh, 50.0)
+        iso = lb == 0.0
+        l_safe = jnp.where(iso, 1.0, lb)
+        lnp_i = jnp.where(
+            iso, jnp.log(pb) - c.G0 * dh / (c.R_AIR * tb), jnp.log(pb) + (c.G0 / (c.R_AIR * l_safe)) * jnp.log(tb / t_i)
+        )
+        past = jax.nn.sigmoid(dh / self.width)  # past[i]: beyond the base of layer i
+        past = past.at[..., 0].set(1.0)  # the first layer extends below 0 m
+        w = past - jnp.concatenate([past[..., 1:], jnp.zeros_like(past[..., :1])], axis=-1)
+        t_m = jnp.sum(w * t_i, axis=-1)
+        pressure = jnp.exp(jnp.sum(w * lnp_i, axis=-1))
+        density = pressure / (c.R_AIR * t_m)
+        speed_of_sound = jnp.sqrt(c.GAMMA_AIR * c.R_AIR * t_m)
+        mw = jnp.interp(z, jnp.asarray(_MW_Z_M, z.dtype), jnp.asarray(_MW_RATIO, z.dtype))
+        temperature = t_m * mw
+        viscosity = c.SUTHERLAND_BETA * temperature**1.5 / (temperature + c.SUTHERLAND_S_K)
+        return AtmosphereState(
+            temperature=temperature, pressure=pressure, density=density, speed_of_sound=speed_of_sound, viscosity=viscosity
         )

@@ -81,3 +81,35 @@ def test_shapes_and_dtype():
     s32 = US1976()(jnp.float32(30e3))
     assert s32.density.dtype == jnp.float32 and s32.viscosity.dtype == jnp.float32
     assert_allclose(s32.density, 0.018410, rtol=1e-4)
+
+
+def test_smooth_us1976_bounds_against_us1976():
+    from prahv_jax import SmoothUS1976
+
+    z = np.linspace(0.0, 86e3, 8601)
+    a, b = US1976()(z), SmoothUS1976()(z)
+    rel = {k: np.abs(np.asarray(getattr(b, k)) / np.asarray(getattr(a, k)) - 1.0) for k in ("temperature", "pressure", "density", "speed_of_sound")}
+    # the documented bounds (width 300 m; largest at the 11 km tropopause, where the lapse rate jumps 6.5 K/km)
+    assert rel["temperature"].max() < 2.6e-3 and rel["density"].max() < 2.6e-3
+    assert rel["pressure"].max() < 1.1e-4 and rel["speed_of_sound"].max() < 1.3e-3
+    # away from the corners (> 4 km from every layer base) only the logistic tails remain
+    hgeo = np.asarray(geopotential_altitude(z))
+    far = np.min(np.abs(hgeo[:, None] - np.array(constants.US76_H_BASE_M)[None, 1:]), axis=1) > 4e3
+    assert rel["density"][far].max() < 1e-6 and rel["temperature"][far].max() < 1e-6
+
+
+def test_smooth_us1976_has_continuous_density_slope():
+    from prahv_jax import SmoothUS1976
+
+    r0 = constants.EARTH_RADIUS_M
+    z0 = 11_000.0 * r0 / (r0 - 11_000.0)  # geometric altitude of the 11 km geopotential corner
+    drho = jax.grad(lambda z: SmoothUS1976()(z).density)
+    drho_us = jax.grad(lambda z: US1976()(z).density)
+    eps = 1.0
+    jump_smooth = abs(float(drho(z0 + eps)) - float(drho(z0 - eps)))
+    jump_us = abs(float(drho_us(z0 + eps)) - float(drho_us(z0 - eps)))
+    assert jump_us > 1e-8  # US76 itself has a kink there
+    assert jump_smooth < 0.05 * jump_us
+    # second derivative finite everywhere in the envelope
+    d2 = jax.vmap(jax.grad(drho))(jnp.linspace(0.0, 86e3, 87))
+    assert np.all(np.isfinite(np.asarray(d2)))

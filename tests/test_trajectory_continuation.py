@@ -22,6 +22,7 @@ class _Sol:
     def __init__(self, converged, q, message="", peak=None):
         self.converged, self.q, self.message = converged, q, message
         self.peak_heating = peak if peak is not None else (q if q is not None else 5e6)
+        self.peak_elevator = np.deg2rad(26.3)
         self.final_time, self.path_length = 400.0, 9e5
 
     def _replace(self, **kw):
@@ -87,13 +88,13 @@ def test_target_failure_names_how_far_it_got(calls):
     assert len(log) == 2 + 2 * 2  # two stages, then two refinements, each retrying the target
 
 
-def test_elevator_limit_warm_starts_from_the_unlimited_optimum(calls):
+def test_elevator_limit_lowered_from_the_unlimited_peak(calls):
     log, _ = calls
     prob = glide_problem(paper_model(), "B(30,10-5,5)", elevator_limit_deg=20.0)
-    sol = _continuation.solve_by_continuation(prob, verify=False)
+    sol = _continuation.solve_by_continuation(prob, elevator_steps=3, verify=False)
     assert sol.converged
-    assert log[0][1] is None and log[1][1] == pytest.approx(np.deg2rad(20.0))
-    assert len(log) == 2
+    assert log[0][1] is None  # the unlimited optimum first (peak elevator 26.3 deg in the stub)
+    np.testing.assert_allclose([lim for _, lim, _ in log[1:]], np.geomspace(0.98 * np.deg2rad(26.3), np.deg2rad(20.0), 3), rtol=1e-12)
 
 
 def test_needs_a_heating_limit():

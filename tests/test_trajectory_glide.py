@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from prahv_jax import paper_model, units
+from prahv_jax import US1976, paper_model, units
 from prahv_jax._trajectory._glide import solve_glide
 from prahv_jax._trajectory._problem import glide_problem
 from prahv_jax._trajectory._verification import resimulate
@@ -13,7 +13,9 @@ from prahv_jax._trajectory._verification import resimulate
 
 @pytest.mark.slow
 def test_small_glide_converges_and_resimulates():
-    prob = glide_problem(paper_model(), "B(30,10-5,5)")
+    # the exact piecewise US76 here (the default SmoothUS1976 is exercised by the README example,
+    # the notebook and `prahv reproduce --quick`)
+    prob = glide_problem(paper_model(), "B(30,10-5,5)", atmosphere=US1976())
     sol = solve_glide(prob, n_segments=4, intervals_per_segment=2, steps_per_interval=4, verify=False)
     assert sol.converged, sol.message
     assert sol.max_constraint_violation <= 1e-6

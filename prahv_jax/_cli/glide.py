@@ -25,6 +25,12 @@ def register(subparsers) -> None:
     p.add_argument("--elevator-limit-deg", type=finite_float, default=None, help="|trim elevator| limit [deg] (paper: none)")
     p.add_argument("--mass-kg", type=finite_float, default=900.0, help="mass [kg] (default 900)")
     p.add_argument("--s-ref-m2", type=finite_float, default=None, help="reference area override [m^2]")
+    p.add_argument(
+        "--atmosphere",
+        choices=("smooth-us1976", "us1976"),
+        default="smooth-us1976",
+        help="atmosphere of the dynamics: US76 with rounded lapse-rate corners (default; converges faster) or exact US76",
+    )
     p.add_argument("--segments", type=int, default=10, help="shooting segments (default 10)")
     p.add_argument("--nodes", type=int, default=41, help="alpha nodes, segments x k + 1 (default 41)")
     p.add_argument("--steps", type=int, default=4, help="Tsit5 steps per control interval (default 4)")
@@ -50,6 +56,7 @@ def run(args) -> dict:
     from .._atomic import check_overwrite
     from .._errors import PrahvFailure, PrahvInputError
     from .._trajectory._glide import enable_compilation_cache, solution_summary, solve_glide
+    from .._atmosphere import US1976, SmoothUS1976
     from .._trajectory._problem import glide_problem
     from .._trajectory._solver import SolverOptions
 
@@ -94,6 +101,7 @@ def run(args) -> dict:
         elevator_limit_deg=args.elevator_limit_deg,
         mass_kg=args.mass_kg,
         s_ref_m2=args.s_ref_m2,
+        atmosphere=US1976() if args.atmosphere == "us1976" else SmoothUS1976(),
     )
     enable_compilation_cache()
     sizes = dict(n_segments=args.segments, intervals_per_segment=(args.nodes - 1) // args.segments, steps_per_interval=args.steps)

@@ -5,14 +5,17 @@ binds: the constrained optimum lies far from the crude guess, and the interior-p
 no feasibility-restoration phase. The constrained problems are therefore reached from the
 unconstrained optimum:
 
-* an elevator limit is added in one warm-started solve (primal point of the unlimited optimum);
+* an elevator limit is lowered from 0.98 x the unlimited optimum's peak trim elevator to the
+  requested value in a few warm-started stages (one stage when it does not bind);
 * a heating limit Q_max is lowered geometrically from 0.95 x the unlimited peak heating to the
   requested value, each stage warm started (primal point and multipliers) from the last converged
   one; a stage that fails is retried after an extra stage halfway (geometric mean) between the
   last converged limit and the failed one, a bounded number of times (step-size control of the
   continuation). The result says how far the homotopy got when the requested limit fails.
 
-Q_max is a traced input of the compiled solver, so all heating stages share one compilation.
+Q_max and the elevator limit are traced inputs of the compiled solver, so the stages of a homotopy
+share one compilation (two: the first stage, warm started from a problem with other constraints,
+reuses the primal point only and starts with a larger barrier parameter).
 """
 
 from __future__ import annotations
@@ -34,26 +37,58 @@ def _without(problem: GlideProblem, name: str) -> GlideProblem:
     return dataclasses.replace(problem, **{name: None})
 
 
+def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinements, sizes, describe):
+    """Lower the traced limit ``problem.<name>`` from `start` to `target` in warm-started stages.
+
+    Stages are geometric; a failed stage is retried after an extra stage at the geometric mean of
+    the last converged value and the failed one (at most `max_refinements` extra stages). Returns
+    the solution at `target` (not re-simulated); when it fails, its message says how far it got.
+    `upper` is the value the base solution stands for (its peak: the limit does not bind above it).
+    """
+    schedule = [float(v) for v in np.geomspace(start, target, int(steps))] if start > target else [float(target)]
+    schedule[-1] = float(target)
+    prev, v_ok, refinements = base, None, 0
+    sol = base
+    while schedule:
+        v = schedule.pop(0)
+        stage = eqx.tree_at(lambda p: getattr(p, name), problem, jnp.asarray(v), is_leaf=lambda x: x is None)
+        sol = solve_glide(stage, warm_start=prev, verify=False, **sizes)
+        if sol.converged:
+            prev, v_ok = sol, v
+        elif refinements < max_refinements:
+            refinements += 1
+            hi = v_ok if v_ok is not None else upper
+            schedule[:0] = [float(np.sqrt(hi * v)), v]
+    if not sol.converged:
+        reached = "no stage" if v_ok is None else f"{describe(v_ok)} (t_f {prev.final_time:.1f} s, path {prev.path_length / 1e3:.1f} km)"
+        sol = sol._replace(message=sol.message + f"; the {name} homotopy converged down to {reached}")
+    return sol
+
+
 def solve_by_continuation(
     problem: GlideProblem,
     *,
     base: GlideSolution | None = None,
     heating_steps: int = 10,
+    elevator_steps: int = 4,
     verify: bool = True,
     **sizes,
 ) -> GlideSolution:
     """Solve any glide problem, reaching constrained ones from the unconstrained optimum.
 
     Without heating or elevator limits this is `solve_glide` from the crude start. With an
-    elevator limit the problem without it is solved first and used as the warm start; with a
-    heating limit `solve_heating_limited` runs its Q_max homotopy from the optimum without the
-    heating limit (itself solved by this function, so an elevator limit is added first).
+    elevator limit the problem without it is solved first; if its peak trim elevator exceeds the
+    limit, the limit is lowered from 0.98 x that peak to the requested one in `elevator_steps`
+    warm-started stages (refined like the heating homotopy). With a heating limit
+    `solve_heating_limited` runs its Q_max homotopy from the optimum without the heating limit
+    (itself solved by this function, so an elevator limit is added first).
 
     Args:
         problem: the `GlideProblem`.
         base: converged solution of the next simpler problem (without the heating limit if there
             is one, else without the elevator limit), or None to solve it here.
         heating_steps: geometric stages of the Q_max homotopy.
+        elevator_steps: geometric stages of the elevator-limit homotopy.
         verify: run the PCHIP re-simulation check on the returned solution.
         **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
 
@@ -67,16 +102,19 @@ def solve_by_continuation(
         >>> sol = solve_by_continuation(p)  # doctest: +SKIP
     """
     if problem.q_max is not None:
-        return solve_heating_limited(problem, steps=heating_steps, base=base, verify=verify, **sizes)
+        return solve_heating_limited(problem, steps=heating_steps, base=base, elevator_steps=elevator_steps, verify=verify, **sizes)
     if problem.elevator_limit is None:
         return solve_glide(problem, verify=verify, **sizes)
     if base is None:
         base = solve_glide(_without(problem, "elevator_limit"), verify=False, **sizes)
     if not base.converged:  # nothing to continue from: a cold start, reported as it ends
         return solve_glide(problem, verify=verify, **sizes)
-    sol = solve_glide(problem, warm_start=base, verify=verify, **sizes)
-    if not sol.converged:
-        sol = sol._replace(message=sol.message + "; warm started from the optimum without the elevator limit")
+    target = float(problem.elevator_limit)
+    start = max(0.98 * base.peak_elevator, target)
+    sol = _homotopy(problem, "elevator_limit", start, target, upper=base.peak_elevator, steps=max(1, int(elevator_steps)), base=base,
+                    max_refinements=6, sizes=sizes, describe=lambda v: f"|elevator| <= {np.degrees(v):.3g} deg")
+    if verify:
+        sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
     return sol
 
 
@@ -87,6 +125,7 @@ def solve_heating_limited(
     base: GlideSolution | None = None,
     verify: bool = True,
     max_refinements: int = 8,
+    elevator_steps: int = 4,
     **sizes,
 ) -> GlideSolution:
     """Solve a heating-limited glide by homotopy in Q_max from the optimum without the limit.
@@ -103,6 +142,7 @@ def solve_heating_limited(
             solved by `solve_by_continuation`).
         verify: run the PCHIP re-simulation check on the returned solution.
         max_refinements: extra stages allowed after failed ones.
+        elevator_steps: stages of the elevator-limit homotopy when the base is solved here.
         **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
 
     Returns:
@@ -123,31 +163,15 @@ def solve_heating_limited(
     if boundary_heating_infeasibility(problem) is not None:
         return solve_glide(problem, **sizes)  # reports the infeasibility without solving
     if base is None:
-        base = solve_by_continuation(_without(problem, "q_max"), verify=False, **sizes)
+        base = solve_by_continuation(_without(problem, "q_max"), elevator_steps=elevator_steps, verify=False, **sizes)
     if not base.converged:
         sol = solve_glide(problem, verify=verify, **sizes)
         return sol._replace(message=sol.message + "; the problem without the heating limit did not converge either")
     if base.peak_heating <= q_target:  # the limit does not bind at the unlimited optimum
-        sol = solve_glide(problem, warm_start=base, verify=verify, **sizes)
-        return sol
-    q_start = max(0.95 * base.peak_heating, q_target)
-    schedule = [float(q) for q in np.geomspace(q_start, q_target, int(steps))] if q_start > q_target else [q_target]
-    schedule[-1] = q_target
-    prev, q_ok, refinements = base, None, 0
-    sol = base
-    while schedule:
-        q = schedule.pop(0)
-        stage = eqx.tree_at(lambda p: p.q_max, problem, jnp.asarray(q), is_leaf=lambda x: x is None)
-        sol = solve_glide(stage, warm_start=prev, verify=False, **sizes)
-        if sol.converged:
-            prev, q_ok = sol, q
-        elif refinements < max_refinements:
-            refinements += 1
-            upper = q_ok if q_ok is not None else base.peak_heating
-            schedule[:0] = [float(np.sqrt(upper * q)), q]
-    if not sol.converged:
-        reached = "no stage" if q_ok is None else f"Q_max = {q_ok:.4g} W/m^2 (t_f {prev.final_time:.1f} s, path {prev.path_length / 1e3:.1f} km)"
-        sol = sol._replace(message=sol.message + f"; the Q_max homotopy converged down to {reached}")
+        return solve_glide(problem, warm_start=base, verify=verify, **sizes)
+    start = max(0.95 * base.peak_heating, q_target)
+    sol = _homotopy(problem, "q_max", start, q_target, upper=base.peak_heating, steps=steps, base=base, max_refinements=max_refinements,
+                    sizes=sizes, describe=lambda v: f"Q_max = {v:.4g} W/m^2")
     if verify:
         sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
     return sol

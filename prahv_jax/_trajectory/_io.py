@@ -37,7 +37,7 @@ def trajectory_dataset(sol):
         path_length_m=sol.path_length, range_m=sol.range, peak_heating_w_m2=sol.peak_heating,
         max_constraint_violation=sol.max_constraint_violation, iterations=sol.iterations,
         q_max_w_m2=-1.0 if p.q_max is None else float(p.q_max),
-        elevator_limit_rad=-1.0 if p.elevator_limit is None else p.elevator_limit,
+        elevator_limit_rad=-1.0 if p.elevator_limit is None else float(p.elevator_limit),
     )
     ds.attrs.update(_provenance(sol))
     return ds

@@ -15,6 +15,12 @@ Reading of the paper's bounds (SPEC section 6), documented here because the text
   the two end points are fixed by the boundary values, which the paper says cannot be optimised
   ("the high heating rates ... on the fixed states of initial point and terminal point").
 
+Atmosphere: by default the dynamics, bounds and heating use `SmoothUS1976` (US76 with the
+lapse-rate corners rounded over ~300 m; density within 0.26 % of US76), because an exact-Hessian
+Newton solver cycles on the kinks of the piecewise US76 (B(50,10-5,3): 89 interior-point iterations
+on US1976, 49 on the smooth model, optimum 0.004 % apart). `glide_problem(..., atmosphere=US1976())`
+restores the exact standard atmosphere.
+
 Case names ``B(h0,M0-hf,Mf)``: h in km, speeds in Mach at that altitude's speed of sound.
 """
 
@@ -29,7 +35,7 @@ from .. import constants as c
 from .. import units
 from .._aero._model import AbstractAeroModel
 from .._custom_types import Array, Float
-from .._atmosphere import US1976
+from .._atmosphere import AbstractAtmosphere, SmoothUS1976, US1976
 from .._dynamics import Vehicle
 from .._errors import PrahvInputError
 from .._validation import check_positive, check_range
@@ -136,7 +142,8 @@ class GlideProblem(eqx.Module):
         mach_max: upper speed bound as local Mach [-] (paper: 10).
         q_max: heating limit [W/m^2] (Eq. 10) as a 0-d array, or None (a traced leaf, so a sweep
             or homotopy in Q_max reuses one compiled solver).
-        elevator_limit: |trim elevator| limit [rad] or None (the paper sets none).
+        elevator_limit: |trim elevator| limit [rad] as a 0-d array, or None (the paper sets none;
+            a traced leaf like q_max, so a homotopy in the limit reuses one compiled solver).
         heating_coefficient: Eq. 10 constant in W/m^2 units [-].
         trim_iterations: Newton iterations of the pitch trim inside the dynamics.
 
@@ -154,7 +161,7 @@ class GlideProblem(eqx.Module):
     ceiling: float = eqx.field(static=True, default=c.PAPER_GLIDE_CEILING_M)
     mach_max: float = eqx.field(static=True, default=c.PAPER_GLIDE_MACH_MAX)
     q_max: Float[Array, ""] | None = None
-    elevator_limit: float | None = eqx.field(static=True, default=None)
+    elevator_limit: Float[Array, ""] | None = None
     heating_coefficient: float = eqx.field(static=True, default=c.PAPER_HEATING_COEFF_SI)
     trim_iterations: int = eqx.field(static=True, default=8)
 
@@ -168,6 +175,7 @@ def glide_problem(
     elevator_limit_deg: float | None = None,
     mass_kg: float = c.PAPER_GLIDE_MASS_KG,
     s_ref_m2: float | None = None,
+    atmosphere: AbstractAtmosphere | None = None,
 ) -> GlideProblem:
     """Build a validated `GlideProblem`.
 
@@ -179,6 +187,10 @@ def glide_problem(
         elevator_limit_deg: |elevator| limit [deg] or None.
         mass_kg: vehicle mass [kg] (paper: 900).
         s_ref_m2: reference area override [m^2] or None (the aero model's).
+        atmosphere: atmosphere of the dynamics, the bounds and Eq. 10, or None for
+            `SmoothUS1976` (US76 with its lapse-rate corners rounded over ~300 m: density within
+            0.26 % of US76, and C-infinity, so the interior-point Newton steps do not cycle on the
+            kinks at 11-71 km). Pass `US1976()` for the exact piecewise standard atmosphere.
 
     Returns:
         The problem.
@@ -203,11 +215,14 @@ def glide_problem(
     if elevator_limit_deg is not None:
         lo, hi = aero.envelope.elevator
         check_range("elevator_limit_deg", elevator_limit_deg, 1e-3, max(-lo, hi) / units.DEG, unit="deg")
-    vehicle = Vehicle(aero=aero, mass=float(mass_kg), s_ref_override=None if s_ref_m2 is None else float(s_ref_m2))
+    if atmosphere is not None and not isinstance(atmosphere, AbstractAtmosphere):
+        raise PrahvInputError(f"atmosphere must be an AbstractAtmosphere (e.g. US1976()), got {type(atmosphere).__name__}")
+    vehicle = Vehicle(aero=aero, mass=float(mass_kg), s_ref_override=None if s_ref_m2 is None else float(s_ref_m2),
+                      atmosphere=SmoothUS1976() if atmosphere is None else atmosphere)
     return GlideProblem(
         vehicle=vehicle,
         boundary=boundary,
         objective=objective,
         q_max=None if q_max_w_m2 is None else jnp.asarray(float(q_max_w_m2)),
-        elevator_limit=None if elevator_limit_deg is None else float(elevator_limit_deg) * units.DEG,
+        elevator_limit=None if elevator_limit_deg is None else jnp.asarray(float(elevator_limit_deg) * units.DEG),
     )

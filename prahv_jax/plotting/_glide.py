@@ -70,7 +70,7 @@ def plot_glide(solutions, path, *, labels=None, force: bool = False, title: str 
             ax[5].axhline(qm, color=col, ls=":", lw=1.0, label=f"Q_max = {qm:g} MW/m^2")
         if p.elevator_limit is not None:
             for s_ in (1, -1):
-                ax[4].axhline(s_ * p.elevator_limit / units.DEG, color=col, ls=":", lw=1.0)
+                ax[4].axhline(s_ * float(p.elevator_limit) / units.DEG, color=col, ls=":", lw=1.0)
     ax[0].axhline(60.0, color="grey", ls=":", lw=1.0, label="ceiling 60 km")
     for s_ in (1, -1):
         ax[3].axhline(10.0 * s_, color="grey", ls=":", lw=1.0)
