@@ -172,8 +172,9 @@ def stage_glide(ctx: Context) -> None:
         "PCHIP-interpolated alpha and an adaptive Dopri8 solver (rtol 1e-10), like the paper's ode45 check. The paper prints the "
         "boundary values only (its Figs. 12-13 are missing), so the verdicts check the paper's claims: converged, boundary "
         "values met by the re-simulation, heating limit respected. Cases with a heating or elevator limit are solved by "
-        "continuation from the unconstrained optimum (elevator limit added in one warm-started solve; Q_max lowered "
-        "geometrically in warm-started stages, a failed stage retried after an extra stage halfway)."
+        "continuation from the unconstrained optimum (the elevator limit and Q_max lowered geometrically in warm-started "
+        "stages, a failed stage retried after an extra stage halfway). The dynamics use SmoothUS1976 (US76 with its "
+        "lapse-rate corners rounded over ~300 m, density within 0.26 %), on which the Newton steps do not cycle."
         + (f" Each case is also solved with an elevator limit |elevator| <= {s.glide_elevator_limit_deg:g} deg."
            if s.glide_elevator_limit_deg else "")
         + (" Quick mode: one case only, small settings, no re-simulation." if s.quick else "")
