@@ -85,6 +85,35 @@ def test_failed_stage_is_recorded_and_exit_status_is_one(tmp_path, capsys, monke
     assert (out / "logs" / "boom.txt").read_text().count("Traceback") == 1
 
 
+def test_unconverged_constrained_glide_is_not_reproduced_not_failed(tmp_path, capsys, monkeypatch):
+    """A heating-limited case that does not converge is listed as not reproduced, exit status 0."""
+    import dataclasses
+
+    from prahv_jax._reproduce import _context, _pipeline, _stage_glide
+
+    def fake_run_cases(ctx, specs, workers):
+        for sp in specs:
+            ok = not sp["q_max"]
+            traj = {k: np.zeros(3) for k in ("t", "h", "v", "gamma", "alpha", "elevator", "heating", "path", "range")}
+            yield sp, _stage_glide.CaseResult(
+                label=sp["label"], converged=ok, message="converged" if ok else "not converged: line search failed",
+                final_time=400.0, path_length=9e5, range=8.9e5, peak_heating=2.8e6, peak_elevator=0.4, iterations=10,
+                compile_seconds=0.0, solve_seconds=0.0, seconds=0.0, resim_error=None, trajectory=traj)
+
+    monkeypatch.setattr(_stage_glide, "_run_cases", fake_run_cases)
+    monkeypatch.setattr(_stage_glide, "_plot", lambda path, *a, **k: path)
+    monkeypatch.setattr(_context.Context, "add_figure", lambda self, sec, path, caption: None)
+    quick = _context.settings_for(True)
+    monkeypatch.setattr(_pipeline, "settings_for", lambda q: dataclasses.replace(quick, glide_heating_case="B(50,10-5,3)"))
+    out = tmp_path / "o"
+    assert main(["reproduce", "--out", str(out), "--stages", "glide", "--no-progress", "--json"]) == 0
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
+    assert result["ok"] and len(result["not_reproduced"]) == 1 and "Q_max" in result["not_reproduced"][0]
+    assert "not reproduced" in captured.err
+    assert "Paper results not reproduced in this run" in (out / "report.md").read_text()
+
+
 @pytest.mark.slow
 def test_quick_run_writes_every_table_and_figure(tmp_path, capsys):
     """The CI smoke test: `prahv reproduce --quick` end to end (about 2 minutes on 2 cores)."""
