@@ -87,8 +87,8 @@ def solve_by_continuation(
         problem: the `GlideProblem`.
         base: converged solution of the next simpler problem (without the heating limit if there
             is one, else without the elevator limit), or None to solve it here.
-        heating_steps: geometric stages of the Q_max homotopy.
-        elevator_steps: geometric stages of the elevator-limit homotopy.
+        heating_steps: geometric stages of the Q_max [W/m^2] homotopy [-].
+        elevator_steps: geometric stages of the elevator-limit [rad] homotopy [-].
         verify: run the PCHIP re-simulation check on the returned solution.
         **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
 
@@ -142,7 +142,7 @@ def solve_heating_limited(
             solved by `solve_by_continuation`).
         verify: run the PCHIP re-simulation check on the returned solution.
         max_refinements: extra stages allowed after failed ones.
-        elevator_steps: stages of the elevator-limit homotopy when the base is solved here.
+        elevator_steps: stages of the elevator-limit [rad] homotopy when the base is solved here [-].
         **sizes: `solve_glide` size keywords (n_segments, intervals_per_segment, steps_per_interval).
 
     Returns:

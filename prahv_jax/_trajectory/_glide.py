@@ -77,7 +77,7 @@ def _compiled_solver(run, static, options, args):
     """Compile ``run(*args)`` once per (transcription structure, options, argument shapes)."""
     leaves, treedef = jax.tree_util.tree_flatten(args)
     try:
-        key = (static, options, treedef, tuple((np.shape(x), np.result_type(x).str) for x in leaves))
+        key = (static, options, treedef, tuple((np.shape(x), np.dtype(getattr(x, "dtype", np.result_type(x))).str) for x in leaves))
         hash(key)
     except TypeError:  # an unhashable static part: no caching
         return jax.jit(run).lower(*args).compile()
