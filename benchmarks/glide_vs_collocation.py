@@ -197,29 +197,23 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         opti.set_value(qlim, 1e12)
         opti.set_value(elim, 60.0 * deg)
         sol = attempt()
-        stages = []
+
+        def lower(par, values):  # warm-started stages (primal and dual values) while they converge
+            nonlocal sol
+            for val in values:
+                if sol is None:
+                    return
+                opti.set_initial(sol.value_variables())
+                opti.set_initial(opti.lam_g, sol.value(opti.lam_g))
+                opti.set_value(par, val)
+                sol = attempt()
+
         if sol is not None and elevator_limit_deg is not None:
             peak = max(abs(float(sol.value(d_))) for d_ in deltas)
-            stages += [(elim, v) for v in np.geomspace(max(0.98 * peak, elevator_limit_deg * deg), elevator_limit_deg * deg, 4)]
+            lower(elim, np.geomspace(max(0.98 * peak, elevator_limit_deg * deg), elevator_limit_deg * deg, 4))
         if sol is not None and q_max is not None:
-            stages += [(qlim, None)]  # filled in once the elevator stages are done
-        for par, val in stages:
-            if sol is None:
-                break
-            if val is None:
-                peak_q = max(float(sol.value(h_)) for h_ in heats)
-                for vq in np.geomspace(max(0.95 * peak_q, q_max), q_max, 10):
-                    opti.set_initial(sol.value_variables())
-                    opti.set_initial(opti.lam_g, sol.value(opti.lam_g))
-                    opti.set_value(qlim, vq)
-                    sol = attempt()
-                    if sol is None:
-                        break
-                continue
-            opti.set_initial(sol.value_variables())
-            opti.set_initial(opti.lam_g, sol.value(opti.lam_g))
-            opti.set_value(par, val)
-            sol = attempt()
+            peak_q = max(float(sol.value(h_)) for h_ in heats)
+            lower(qlim, np.geomspace(max(0.95 * peak_q, q_max), q_max, 10))
     wall = time.perf_counter() - t0
     if sol is None:  # IPOPT failed from the crude start and by continuation: say so, no optimum
         return {"method": "casadi_ipopt_lgr", "case": case, "intervals": intervals, "degree": degree, "converged": False,

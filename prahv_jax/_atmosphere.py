@@ -92,6 +92,22 @@ def geopotential_altitude(altitude: Float[ArrayLike, "*batch"]) -> Float[Array, 
     return c.EARTH_RADIUS_M * z / (c.EARTH_RADIUS_M + z)
 
 
+def _state(z: Array, t_m: Array, pressure: Array) -> AtmosphereState:
+    """The full state from geometric altitude z [m], molecular temperature t_m [K] and pressure [Pa].
+
+    Density and speed of sound follow from t_m; above 80 km the US76 Table 8 molecular-weight ratio
+    converts t_m to the kinetic temperature, which gives the (Sutherland) viscosity.
+    """
+    density = pressure / (c.R_AIR * t_m)
+    speed_of_sound = jnp.sqrt(c.GAMMA_AIR * c.R_AIR * t_m)
+    mw = jnp.interp(z, jnp.asarray(_MW_Z_M, z.dtype), jnp.asarray(_MW_RATIO, z.dtype))
+    temperature = t_m * mw
+    viscosity = c.SUTHERLAND_BETA * temperature**1.5 / (temperature + c.SUTHERLAND_S_K)
+    return AtmosphereState(
+        temperature=temperature, pressure=pressure, density=density, speed_of_sound=speed_of_sound, viscosity=viscosity
+    )
+
+
 class US1976(AbstractAtmosphere):
     """US Standard Atmosphere 1976, 0-86 km geometric altitude.
 
@@ -126,18 +142,7 @@ class US1976(AbstractAtmosphere):
         p_grad = p_b * ratio ** (c.G0 / (c.R_AIR * l_safe))
         p_iso = p_b * jnp.exp(-c.G0 * dh / (c.R_AIR * t_b))
         pressure = jnp.where(isothermal, p_iso, p_grad)
-        density = pressure / (c.R_AIR * t_m)
-        speed_of_sound = jnp.sqrt(c.GAMMA_AIR * c.R_AIR * t_m)
-        mw = jnp.interp(z, jnp.asarray(_MW_Z_M, z.dtype), jnp.asarray(_MW_RATIO, z.dtype))
-        temperature = t_m * mw
-        viscosity = c.SUTHERLAND_BETA * temperature**1.5 / (temperature + c.SUTHERLAND_S_K)
-        return AtmosphereState(
-            temperature=temperature,
-            pressure=pressure,
-            density=density,
-            speed_of_sound=speed_of_sound,
-            viscosity=viscosity,
-        )
+        return _state(z, t_m, pressure)
 
 
 class SmoothUS1976(AbstractAtmosphere):
@@ -193,11 +198,4 @@ class SmoothUS1976(AbstractAtmosphere):
         w = past - jnp.concatenate([past[..., 1:], jnp.zeros_like(past[..., :1])], axis=-1)
         t_m = jnp.sum(w * t_i, axis=-1)
         pressure = jnp.exp(jnp.sum(w * lnp_i, axis=-1))
-        density = pressure / (c.R_AIR * t_m)
-        speed_of_sound = jnp.sqrt(c.GAMMA_AIR * c.R_AIR * t_m)
-        mw = jnp.interp(z, jnp.asarray(_MW_Z_M, z.dtype), jnp.asarray(_MW_RATIO, z.dtype))
-        temperature = t_m * mw
-        viscosity = c.SUTHERLAND_BETA * temperature**1.5 / (temperature + c.SUTHERLAND_S_K)
-        return AtmosphereState(
-            temperature=temperature, pressure=pressure, density=density, speed_of_sound=speed_of_sound, viscosity=viscosity
-        )
+        return _state(z, t_m, pressure)

@@ -114,7 +114,7 @@ def solve_case(spec: dict) -> CaseResult:
 
     t0 = time.perf_counter()
     prob = glide_problem(paper_model(), spec["case"], q_max_w_m2=spec["q_max"], elevator_limit_deg=spec["elevator_limit_deg"])
-    # limited cases are reached from the unlimited optimum (elevator limit added, Q_max homotopy)
+    # limited cases are reached from the unlimited optimum (homotopies in the elevator limit and Q_max)
     sol = solve_by_continuation(prob, n_segments=spec["segments"], intervals_per_segment=spec["intervals"],
                                 steps_per_interval=spec["steps"], verify=spec["verify"])
     r = sol.resim

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -32,17 +31,17 @@ from ._problem import GlideProblem
 from ._verification import resimulate
 
 
-def _without(problem: GlideProblem, name: str) -> GlideProblem:
-    """`problem` with the optional field ``name`` (``q_max`` or ``elevator_limit``) set to None."""
-    return dataclasses.replace(problem, **{name: None})
+def _with_limit(problem: GlideProblem, name: str, value: float | None) -> GlideProblem:
+    """`problem` with the optional limit ``name`` (``q_max`` or ``elevator_limit``) set to value (None: no limit)."""
+    return dataclasses.replace(problem, **{name: None if value is None else jnp.asarray(value)})
 
 
-def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinements, sizes, describe):
+def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinements, sizes, describe, verify):
     """Lower the traced limit ``problem.<name>`` from `start` to `target` in warm-started stages.
 
     Stages are geometric; a failed stage is retried after an extra stage at the geometric mean of
     the last converged value and the failed one (at most `max_refinements` extra stages). Returns
-    the solution at `target` (not re-simulated); when it fails, its message says how far it got.
+    the solution at `target` (re-simulated if `verify`); when it fails, its message says how far it got.
     `upper` is the value the base solution stands for (its peak: the limit does not bind above it).
     """
     schedule = [float(v) for v in np.geomspace(start, target, int(steps))] if start > target else [float(target)]
@@ -51,8 +50,7 @@ def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinemen
     sol = base
     while schedule:
         v = schedule.pop(0)
-        stage = eqx.tree_at(lambda p: getattr(p, name), problem, jnp.asarray(v), is_leaf=lambda x: x is None)
-        sol = solve_glide(stage, warm_start=prev, verify=False, **sizes)
+        sol = solve_glide(_with_limit(problem, name, v), warm_start=prev, verify=False, **sizes)
         if sol.converged:
             prev, v_ok = sol, v
         elif refinements < max_refinements:
@@ -62,6 +60,8 @@ def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinemen
     if not sol.converged:
         reached = "no stage" if v_ok is None else f"{describe(v_ok)} (t_f {prev.final_time:.1f} s, path {prev.path_length / 1e3:.1f} km)"
         sol = sol._replace(message=sol.message + f"; the {name} homotopy converged down to {reached}")
+    if verify:
+        sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
     return sol
 
 
@@ -106,16 +106,13 @@ def solve_by_continuation(
     if problem.elevator_limit is None:
         return solve_glide(problem, verify=verify, **sizes)
     if base is None:
-        base = solve_glide(_without(problem, "elevator_limit"), verify=False, **sizes)
+        base = solve_glide(_with_limit(problem, "elevator_limit", None), verify=False, **sizes)
     if not base.converged:  # nothing to continue from: a cold start, reported as it ends
         return solve_glide(problem, verify=verify, **sizes)
     target = float(problem.elevator_limit)
     start = max(0.98 * base.peak_elevator, target)
-    sol = _homotopy(problem, "elevator_limit", start, target, upper=base.peak_elevator, steps=max(1, int(elevator_steps)), base=base,
-                    max_refinements=6, sizes=sizes, describe=lambda v: f"|elevator| <= {np.degrees(v):.3g} deg")
-    if verify:
-        sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
-    return sol
+    return _homotopy(problem, "elevator_limit", start, target, upper=base.peak_elevator, steps=max(1, int(elevator_steps)),
+                     base=base, max_refinements=6, sizes=sizes, describe=lambda v: f"|elevator| <= {np.degrees(v):.3g} deg", verify=verify)
 
 
 def solve_heating_limited(
@@ -163,18 +160,15 @@ def solve_heating_limited(
     if boundary_heating_infeasibility(problem) is not None:
         return solve_glide(problem, **sizes)  # reports the infeasibility without solving
     if base is None:
-        base = solve_by_continuation(_without(problem, "q_max"), elevator_steps=elevator_steps, verify=False, **sizes)
+        base = solve_by_continuation(_with_limit(problem, "q_max", None), elevator_steps=elevator_steps, verify=False, **sizes)
     if not base.converged:
         sol = solve_glide(problem, verify=verify, **sizes)
         return sol._replace(message=sol.message + "; the problem without the heating limit did not converge either")
     if base.peak_heating <= q_target:  # the limit does not bind at the unlimited optimum
         return solve_glide(problem, warm_start=base, verify=verify, **sizes)
     start = max(0.95 * base.peak_heating, q_target)
-    sol = _homotopy(problem, "q_max", start, q_target, upper=base.peak_heating, steps=steps, base=base, max_refinements=max_refinements,
-                    sizes=sizes, describe=lambda v: f"Q_max = {v:.4g} W/m^2")
-    if verify:
-        sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
-    return sol
+    return _homotopy(problem, "q_max", start, q_target, upper=base.peak_heating, steps=steps, base=base,
+                     max_refinements=max_refinements, sizes=sizes, describe=lambda v: f"Q_max = {v:.4g} W/m^2", verify=verify)
 
 
 def table3_results(

@@ -15,7 +15,7 @@ from .. import units
 from .._errors import PrahvInputError
 from ._problem import GlideProblem
 from ._solver import NLPResult, SolverOptions, interior_point
-from ._transcription import DIST_SCALE, Transcription
+from ._transcription import Transcription
 from ._verification import Resimulation, evaluate_of, resimulate, trajectory_of
 
 
