@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from prahv_jax import US1976, constants, geopotential_altitude
+from prahv_jax import US1976, SmoothUS1976, constants, geopotential_altitude
 from tests.helpers import assert_allclose
 
 # US76 Table I (geometric altitude [m]: T [K], p [Pa], rho [kg/m^3]), 5 significant digits.
@@ -113,3 +113,26 @@ def test_smooth_us1976_has_continuous_density_slope():
     # second derivative finite everywhere in the envelope
     d2 = jax.vmap(jax.grad(drho))(jnp.linspace(0.0, 86e3, 87))
     assert np.all(np.isfinite(np.asarray(d2)))
+
+
+@pytest.mark.parametrize("atm", [US1976(), SmoothUS1976()], ids=["US1976", "SmoothUS1976"])
+def test_primal_point_derivatives_equal_plain_autodiff(atm):
+    """`elementwise_derivatives` changes how the derivatives are computed, not their values."""
+    z = jnp.array([500.0, 11_100.0, 30_000.0, 47_050.0, 60_000.0, 85_000.0])
+
+    def stacked(state):
+        return jnp.stack([state.density, state.speed_of_sound, state.pressure, state.temperature, state.viscosity])
+
+    wrapped = lambda h: stacked(atm(h))
+    plain = lambda h: stacked(atm._evaluate(h))
+    for derive in (
+        jax.jacrev,  # reverse mode
+        lambda f: jax.jacrev(jax.jacrev(f)),  # reverse over reverse
+        lambda f: jax.jacfwd(jax.jacfwd(f)),  # forward over forward (the glide Hessians)
+        lambda f: jax.jacfwd(jax.jacfwd(jax.jacfwd(f))),  # third order
+    ):
+        got = jax.jit(jax.vmap(derive(wrapped)))(z)
+        ref = jax.jit(jax.vmap(derive(plain)))(z)
+        assert np.all(np.isfinite(np.asarray(got)))
+        scale = jnp.max(jnp.abs(ref), axis=0, keepdims=True)
+        assert_allclose(got / scale, ref / scale, rtol=1e-10, atol=1e-12)

@@ -12,8 +12,9 @@ with the slack and inequality-multiplier steps eliminated so only the symmetric
 is factorised (``Sigma = mu / s``, W the exact Hessian of the Lagrangian). The inertia of that
 matrix is read from its eigenvalues (n positive and m_eq negative are required); when it is wrong,
 ``delta`` grows geometrically (IPOPT's inertia correction). Step lengths obey the fraction-to-
-boundary rule; the primal step is accepted by a backtracking Armijo line search on the l1 exact
-penalty merit ``f - tau sum log s + nu (|c|_1 + |g + s|_1)``. The barrier parameter decreases
+boundary rule; the primal step is accepted by a filter line search (Waechter & Biegler 2006: full
+step, one second-order correction, then backtracking; no restoration phase), all trial points
+evaluated in one loop so ``values`` is traced once there. The barrier parameter decreases
 monotonically (Fiacco-McCormick, IPOPT's update ``tau <- max(tol/10, min(0.2 tau, tau^1.5))``)
 once the barrier problem is solved to ``10 tau``.
 
@@ -97,6 +98,7 @@ class IPState(NamedTuple):
     theta_max: Array
     acc_count: Array
     acceptable: Array
+    trial_values: tuple
 
 
 class NLPResult(NamedTuple):
@@ -189,13 +191,8 @@ def interior_point(
         e_tau = jnp.maximum(jnp.maximum(dual, viol_barrier), comp_tau)
         return rd, dual, viol, comp0, e_tau
 
-    def merit(z, s, tau, nu):
-        f, c, g = values(z)
-        s_safe = jnp.where(s > 0, s, 1.0)
-        barrier = jnp.where(jnp.all(s > 0), -tau * jnp.sum(jnp.log(s_safe)), jnp.inf)
-        return f + barrier + nu * (jnp.sum(jnp.abs(c)) + jnp.sum(jnp.abs(g + s)))
-
-    def newton(w, jc, delta, delta_c, rhs):
+    def factorise(w, jc, delta, delta_c):
+        """Eigen-factorisation of the Ruiz-equilibrated KKT matrix and whether its inertia is right."""
         k = jnp.block([[w + delta * jnp.eye(n, dtype=dtype), jc.T], [jc, -delta_c * jnp.eye(n_eq, dtype=dtype)]])
         # symmetric Ruiz equilibration D K D: a congruence, so the inertia is unchanged (Sylvester),
         # but the barrier terms J_g^T Sigma J_g (up to ~1e10 near active bounds) no longer swamp the
@@ -208,8 +205,12 @@ def interior_point(
         d = jax.lax.fori_loop(0, _RUIZ_PASSES, ruiz, jnp.ones(n + n_eq, dtype))
         evals, evecs = jnp.linalg.eigh(d[:, None] * k * d[None, :])
         good = (jnp.sum(evals > 0) == n) & (jnp.sum(evals < 0) == n_eq) & jnp.all(jnp.abs(evals) > 1e-14 * jnp.max(jnp.abs(evals)))
-        sol = d * (evecs @ ((evecs.T @ (d * rhs)) / jnp.where(evals == 0, 1.0, evals)))
-        return good, sol, jnp.min(jnp.abs(evals))
+        return good, (d, evals, evecs)
+
+    def kkt_solve(fac, rhs):
+        """Solve K x = rhs with a factorisation from `factorise`."""
+        d, evals, evecs = fac
+        return d * (evecs @ ((evecs.T @ (d * rhs)) / jnp.where(evals == 0, 1.0, evals)))
 
     def body(st: IPState) -> IPState:
         z, s, lam, mu, tau = st.z, st.s, st.lam, st.mu, st.tau
@@ -242,7 +243,7 @@ def interior_point(
         delta_c = jnp.asarray(0.0, dtype)
 
         # inertia correction
-        good0, sol0, _ = newton(w, jc, jnp.asarray(0.0, dtype), delta_c, rhs)
+        good0, fac0 = factorise(w, jc, jnp.asarray(0.0, dtype), delta_c)
 
         def ic_cond(carry):
             good, _, d, it = carry
@@ -253,10 +254,11 @@ def interior_point(
             d_new = jnp.where(d == 0.0, jnp.where(st.delta == 0.0, 1e-4, jnp.maximum(1e-20, st.delta / 3.0)),
                               jnp.where(st.delta == 0.0, 100.0, 8.0) * d)
             dc = jnp.where(it >= 1, 1e-8 * tau**0.25, 0.0)
-            good, sol, _ = newton(w, jc, d_new, dc, rhs)
-            return good, sol, d_new, it + 1
+            good, fac = factorise(w, jc, d_new, dc)
+            return good, fac, d_new, it + 1
 
-        good, sol, delta, _ = jax.lax.while_loop(ic_cond, ic_body, (good0, sol0, jnp.asarray(0.0, dtype), 0))
+        good, fac, delta, _ = jax.lax.while_loop(ic_cond, ic_body, (good0, fac0, jnp.asarray(0.0, dtype), 0))
+        sol = kkt_solve(fac, rhs)
         dz, dlam = sol[:n], sol[n:]
         ds = -rg - jg @ dz
         dmu = (-rs - mu * ds) / s
@@ -283,16 +285,13 @@ def interior_point(
         theta_min = 1e-4 * jnp.maximum(1.0, st.theta_max / 1e4)
         g_th, g_ph, eta = 1e-5, 1e-8, 1e-4
 
-        def measures(zt, sst):
-            ft, ct, gt = values(zt)
+        def accept_point(vals, sst, a):
+            ft, ct, gt = vals
             ok_s = jnp.all(sst > 0)
             th = jnp.sum(jnp.abs(ct)) + jnp.sum(jnp.abs(gt + sst))
             ph = ft - tau * jnp.sum(jnp.log(jnp.where(sst > 0, sst, 1.0)))
             finite = jnp.isfinite(th) & jnp.isfinite(ph) & ok_s
-            return jnp.where(finite, th, jnp.inf), jnp.where(finite, ph, jnp.inf)
-
-        def accept_point(zt, sst, a):
-            th, ph = measures(zt, sst)
+            th, ph = jnp.where(finite, th, jnp.inf), jnp.where(finite, ph, jnp.inf)
             in_filter = jnp.any((th >= f_theta) & (ph >= f_phi))
             switching = (dphi < 0) & (a * (-dphi) ** 2.3 > theta0**1.1)
             armijo = ph <= phi0 + eta * a * dphi
@@ -301,47 +300,60 @@ def interior_point(
             ok = (~in_filter) & jnp.where(ftype, armijo, suff) & jnp.isfinite(th)
             return ok, ftype & armijo, th
 
-        def accept_alpha(a):
-            ok, ft, _ = accept_point(z + a * dz, s + a * ds, a)
-            return ok, ft
-
-        def ls_cond(carry):
-            a, it, ok, _ = carry
-            return (~ok) & (it < opt.max_backtracks)
-
-        def ls_body(carry):
-            a, it, _, _ = carry
-            a_try = a * 0.5
-            ok, ft = accept_alpha(a_try)
-            return a_try, it + 1, ok, ft
-
-        ok1, ft1, th1 = accept_point(z + a_p * dz, s + a_p * ds, a_p)
-
-        # second-order correction (Waechter & Biegler 2006, sec. 2.4) against the Maratos effect
-        def soc(_):
-            zt, sst = z + a_p * dz, s + a_p * ds
-            _, ct, gt = values(zt)
+        def soc_direction(vals):
+            """Second-order correction (Waechter & Biegler 2006, sec. 2.4) from the values at the full step."""
+            _, ct, gt = vals
             c_soc = a_p * c + ct
-            rg_soc = a_p * rg + (gt + sst)
+            rg_soc = a_p * rg + (gt + s + a_p * ds)
             rhs_soc = jnp.concatenate([-rd - jg.T @ (sigma * rg_soc - rs / s), -c_soc])
-            _, sol_soc, _ = newton(w, jc, delta, delta_c, rhs_soc)
-            dz_s = sol_soc[:n]
+            dz_s = kkt_solve(fac, rhs_soc)[:n]
             ds_s = -rg_soc - jg @ dz_s
-            a_s = max_step(s, ds_s)
-            ok_s, ft_s, _ = accept_point(z + a_s * dz_s, s + a_s * ds_s, a_s)
-            ok_s = ok_s & (a_s >= 0.99 * a_p)
-            return ok_s, ft_s, dz_s, ds_s, a_s
+            return dz_s, ds_s, max_step(s, ds_s)
 
-        def no_soc(_):
-            return jnp.array(False), jnp.array(False), dz, ds, a_p
+        # One loop evaluates every trial point, so `values` is traced once here (a small compile):
+        # phase 0 the full step a_p; phase 1 its second-order correction (against the Maratos
+        # effect), tried when the full step increased the infeasibility; phase 2 backtracking
+        # a_p / 2, a_p / 4, ... on the original direction.
+        class LS(NamedTuple):
+            phase: Array
+            k: Array
+            ok: Array
+            ftype: Array
+            dz: Array
+            ds: Array
+            a: Array
+            vals: tuple
+            soc: tuple
 
-        use_soc = (~ok1) & (th1 >= theta0)
-        ok_soc, ft_soc, dz_soc, ds_soc, a_soc = jax.lax.cond(use_soc, soc, no_soc, None)
-        alpha, _, ok, was_f = jax.lax.while_loop(ls_cond, ls_body, (a_p, 0, ok1 | ok_soc, jnp.where(ok_soc, ft_soc, ft1)))
-        dz = jnp.where(ok_soc, dz_soc, dz)
-        ds = jnp.where(ok_soc, ds_soc, ds)
-        alpha = jnp.where(ok_soc, a_soc, alpha)
-        alpha = jnp.where(ok, alpha, a_p * 0.5**opt.max_backtracks)
+        def ls_point(ls: LS):
+            a_b = a_p * 0.5 ** ls.k.astype(dtype)
+            dz_s, ds_s, a_s = ls.soc
+            dz_t = jnp.where(ls.phase == 1, dz_s, dz)
+            ds_t = jnp.where(ls.phase == 1, ds_s, ds)
+            a_t = jnp.where(ls.phase == 1, a_s, jnp.where(ls.phase == 0, a_p, a_b))
+            return dz_t, ds_t, a_t
+
+        def ls_cond(ls: LS):
+            return (~ls.ok) & (ls.k <= opt.max_backtracks)
+
+        def ls_body(ls: LS):
+            dz_t, ds_t, a_t = ls_point(ls)
+            vals = values(z + a_t * dz_t)
+            s_t = s + a_t * ds_t
+            ok, ft, th = accept_point(vals, s_t, a_t)
+            ok = jnp.where(ls.phase == 1, ok & (a_t >= 0.99 * a_p), ok)
+            # after the full step: a correction if it raised the infeasibility, else backtrack
+            to_soc = (ls.phase == 0) & (~ok) & (th >= theta0)
+            soc = jax.lax.cond(to_soc, soc_direction, lambda _: ls.soc, vals)
+            phase = jnp.where(ok, ls.phase, jnp.where(to_soc, 1, 2))
+            k = jnp.where(ok, ls.k, ls.k + jnp.where(to_soc, 0, 1))
+            return LS(phase=phase, k=k, ok=ok, ftype=ft, dz=dz_t, ds=ds_t, a=a_t, vals=vals, soc=soc)
+
+        zero_vals = jax.tree_util.tree_map(jnp.zeros_like, (f, c, g))
+        ls0 = LS(phase=jnp.asarray(0), k=jnp.asarray(0), ok=jnp.asarray(False), ftype=jnp.asarray(False), dz=dz, ds=ds,
+                 a=a_p, vals=zero_vals, soc=(dz, ds, a_p))
+        ls = jax.lax.while_loop(ls_cond, ls_body, ls0)
+        ok, was_f, dz, ds, alpha = ls.ok, ls.ftype, ls.dz, ls.ds, ls.a
         # augment the filter unless this was an f-type (Armijo) step
         add = ~was_f
         f_theta = jnp.where(add, f_theta.at[f_pos].set((1.0 - g_th) * theta0), f_theta)
@@ -368,7 +380,7 @@ def interior_point(
             iteration=st.iteration + jnp.where(keep, 0, 1), done=converged | failed, failed=failed & ~converged,
             violation=viol, dual_error=dual, complementarity=comp0, objective=f, step=alpha,
             f_theta=f_theta, f_phi=f_phi, f_pos=f_pos, theta_max=st.theta_max,
-            acc_count=acc_count, acceptable=acceptable,
+            acc_count=acc_count, acceptable=acceptable, trial_values=ls.vals,
         )
 
     def cond(st: IPState):
@@ -382,15 +394,19 @@ def interior_point(
         violation=inf, dual_error=inf, complementarity=inf, objective=f0, step=jnp.asarray(0.0, dtype),
         f_theta=jnp.full(64, jnp.inf, dtype).at[0].set(theta_max0), f_phi=jnp.full(64, jnp.inf, dtype).at[0].set(-jnp.inf),
         f_pos=jnp.asarray(1), theta_max=theta_max0, acc_count=jnp.asarray(0), acceptable=jnp.asarray(False),
+        trial_values=(f0, c0, g0),
     )
     st = jax.lax.while_loop(cond, body, st0)
-    # the stored errors belong to st.z when it converged (z is then kept); else re-measure feasibility
+    # the stored errors belong to st.z when it converged (z is then kept); else st.z is the last
+    # accepted (or last tried) point, whose values the line search left in st.trial_values
     optimal = (st.violation <= opt.constraint_tol) & (st.dual_error <= opt.dual_tol) & (
         st.complementarity <= opt.complementarity_tol
     )
     converged = optimal | (st.acceptable & (st.violation <= opt.constraint_tol))
-    f, c, g = values(st.z)
-    viol = jnp.maximum(jnp.max(jnp.abs(c)) if n_eq else 0.0, jnp.max(jnp.maximum(g, 0.0)))
+    f_t, c_t, g_t = st.trial_values
+    viol_t = jnp.maximum(jnp.max(jnp.abs(c_t)) if n_eq else 0.0, jnp.max(jnp.maximum(g_t, 0.0)))
+    f = jnp.where(converged, st.objective, f_t)
+    viol = jnp.where(converged, st.violation, viol_t)
     dual, comp0 = st.dual_error, st.complementarity
     return NLPResult(
         z=st.z, lam=st.lam, mu=st.mu, s=st.s, converged=converged, iterations=st.iteration, objective=f,

@@ -23,8 +23,12 @@ Every nonlinear quantity comes out of one per-segment function of a few local in
 ``w_k = A_k z`` (node state, t_f, the segment's control nodes and spline moments), so the
 Jacobian and the exact Lagrangian Hessian are assembled from small per-segment blocks:
 ``H = sum_k A_k^T (d^2 (y_k . o_k) / d w_k^2) A_k`` -- the block structure of multiple shooting.
-Gradients through diffrax use `diffrax.DirectAdjoint`, which supports the forward-over-reverse
-differentiation that exact Hessians need (`RecursiveCheckpointAdjoint` is reverse-only).
+The per-segment first and second derivatives come from forward sensitivity integration
+(`Transcription.segment_taylor`): diffrax integrates each segment's state together with its
+first- and second-order sensitivities (the variational equations, right-hand side by nested
+forward-mode AD of the vector field) on the same fixed Tsit5 steps, which for an explicit
+Runge-Kutta method is exactly the derivative of the discrete flow (tested against nested
+`jax.jacfwd` of the segment). Plain values use `diffrax.ForwardMode`.
 """
 
 from __future__ import annotations
@@ -53,8 +57,6 @@ ALPHA_SCALE: float = 10.0 * units.DEG
 """Angle-of-attack and elevator scale [rad]."""
 Q_SCALE: float = 1.0e6
 """Heating-rate scale [W/m^2]."""
-
-_FORWARD = True
 
 T_F_BOUNDS: tuple[float, float] = (10.0, 5000.0)
 """Bounds on the final time [s]."""
@@ -99,6 +101,38 @@ def spline_eval(values: Float[Array, " m"], moments: Float[Array, " m"], u: Floa
     y0, y1, m0, m1 = values[i], values[i + 1], moments[i], moments[i + 1]
     r = 1.0 - s
     return r * y0 + s * y1 + ((r**3 - r) * m0 + (s**3 - s) * m1) / 6.0
+
+
+def second_order_jvp(fun, x: Float[Array, " d"], x1: Float[Array, "d p"], x2: Float[Array, "d p p"]):
+    """Value, first and second derivatives of ``fun(x(w))`` in w from the Taylor coefficients of x.
+
+    With ``x1 = dx/dw`` and ``x2 = d^2x/dw^2`` at the point, returns ``f``, ``J = f'(x) x1`` and
+    ``H = f''(x)[x1, x1] + f'(x) x2`` (the chain rule to second order) by one nested forward pass
+    seeded directly with those coefficients (vmapped `jax.jvp` of `jax.jvp`).
+
+    Args:
+        fun: ``R^d -> R^k``.
+        x: point (d,). x1: first-order coefficients (d, p). x2: second-order coefficients (d, p, p).
+
+    Returns:
+        ``(f (k,), J (k, p), H (k, p, p))``.
+
+    Example:
+        >>> f, j, h = second_order_jvp(lambda x: x**2, jnp.array([3.0]), jnp.array([[2.0]]), jnp.array([[[1.0]]]))
+        >>> float(f[0]), float(j[0, 0]), float(h[0, 0, 0])  # (3 + 2 w + w^2 / 2)^2 at w = 0
+        (9.0, 12.0, 14.0)
+    """
+
+    def inner(xp, t):
+        return jax.jvp(fun, (xp,), (t,))
+
+    def outer(t_l, s_m, st_lm):
+        (f, df), (_, d2) = jax.jvp(inner, (x, t_l), (s_m, st_lm))
+        return f, df, d2
+
+    over_l = jax.vmap(outer, in_axes=(1, None, 1))
+    f, df, d2 = jax.vmap(over_l, in_axes=(None, 1, 2))(x1, x1, x2)  # (m, l, k)
+    return f[0, 0], jnp.swapaxes(df[0], 0, 1), jnp.transpose(d2, (2, 1, 0))
 
 
 class Transcription(eqx.Module):
@@ -260,13 +294,88 @@ class Transcription(eqx.Module):
 
     def segment(self, w: Float[Array, " n_local"]) -> Float[Array, " n_out"]:
         """Outputs of one segment: scaled end state (5) then dense path constraints, flattened."""
-        c_ = self.intervals_per_segment
         ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
-        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.ForwardMode() if _FORWARD else diffrax.DirectAdjoint())
+        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.ForwardMode())
+        return self._outputs(w, ys, ts)
+
+    def _outputs(self, w, ys, ts):
+        """Segment outputs from its saved states ys (n_steps, 5) at the step points ts."""
+        c_ = self.intervals_per_segment
         alpha = spline_eval(w[4 : 5 + c_], w[5 + c_ :], ts * c_) * ALPHA_SCALE
         g = self.path_values(ys[:, 0], ys[:, 1], ys[:, 2], alpha)
         end = ys[-1] / jnp.array([H_SCALE, V_SCALE, 1.0, DIST_SCALE, DIST_SCALE])
         return jnp.concatenate([end, jnp.ravel(g)])
+
+    def segment_taylor(self, w: Float[Array, "seg n_local"]):
+        """Outputs of every segment with their exact first and second derivatives in the local inputs.
+
+        Forward sensitivity integration: each segment's state is carried as its second-order Taylor
+        expansion in the local inputs, ``y(w + d) = y + Y1 d + d.Y2.d / 2``, and diffrax integrates
+        the augmented ODE (the first- and second-order variational equations, whose right-hand side
+        is nested `jax.jacfwd` of the vector field) with the same fixed Tsit5 steps. For an explicit
+        Runge-Kutta method with fixed steps this is exactly the derivative of the discrete flow
+        (differentiating each stage is the variational system's stage), so the result equals
+        ``jacfwd(jacfwd(segment))`` to rounding -- but the integrator's loop is traced once, not
+        batched over tangent directions (a small trace and compile).
+
+        Args:
+            w: local inputs of all segments (see `local_maps`).
+
+        Returns:
+            ``(outs, jac, d2)`` of shapes ``(seg, n_out)``, ``(seg, n_out, n_local)`` and
+            ``(seg, n_out, n_local, n_local)``.
+        """
+        c_, nl, n_seg = self.intervals_per_segment, self.n_local, self.n_segments
+        scale_x = jnp.array([H_SCALE, V_SCALE, 1.0])
+        eye = jnp.eye(nl, dtype=w.dtype)
+        zeros2 = jnp.zeros((nl, nl, nl), w.dtype)
+
+        def seg_field(tau, yk, y1k, y2k, wk):
+            def f(x):
+                u = x[5:]
+                alpha = spline_eval(u[4 : 5 + c_], u[5 + c_ :], tau * c_) * ALPHA_SCALE
+                return (u[3] * T_SCALE / n_seg) * self.rates(x[:5], alpha)
+
+            x = jnp.concatenate([yk, wk])
+            x1 = jnp.concatenate([y1k, eye])
+            x2 = jnp.concatenate([y2k, zeros2])
+            return second_order_jvp(f, x, x1, x2)
+
+        def field(tau, state, args):
+            y, y1, y2 = state
+            return jax.vmap(seg_field, in_axes=(None, 0, 0, 0, 0))(tau, y, y1, y2, w)
+
+        y0 = jnp.concatenate([w[:, :3] * scale_x, jnp.zeros((n_seg, 2), w.dtype)], axis=1)
+        y1_0 = jnp.zeros((n_seg, 5, nl), w.dtype).at[:, jnp.arange(3), jnp.arange(3)].set(scale_x)
+        y2_0 = jnp.zeros((n_seg, 5, nl, nl), w.dtype)
+        ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(field),
+            diffrax.Tsit5(),
+            t0=0.0,
+            t1=1.0,
+            dt0=1.0 / self.n_steps,
+            y0=(y0, y1_0, y2_0),
+            stepsize_controller=diffrax.ConstantStepSize(),
+            saveat=diffrax.SaveAt(ts=ts),
+            max_steps=self.n_steps + 1,
+            adjoint=diffrax.ForwardMode(),
+            throw=False,
+        )
+        ys, y1s, y2s = (jnp.moveaxis(a, 0, 1) for a in sol.ys)  # (seg, step, ...)
+        ns = self.n_steps
+
+        def seg_out(ysk, y1sk, y2sk, wk):
+            # outputs as a function of x = [states at every step (ns x 5), local inputs]
+            def fun(x):
+                return self._outputs(x[ns * 5 :], x[: ns * 5].reshape(ns, 5), ts)
+
+            x = jnp.concatenate([ysk.ravel(), wk])
+            x1 = jnp.concatenate([y1sk.reshape(ns * 5, nl), eye])
+            x2 = jnp.concatenate([y2sk.reshape(ns * 5, nl, nl), zeros2])
+            return second_order_jvp(fun, x, x1, x2)
+
+        return jax.vmap(seg_out)(ys, y1s, y2s, w)
 
     @property
     def _obj_index(self) -> int:
@@ -341,21 +450,9 @@ class Transcription(eqx.Module):
         a = jnp.asarray(self.local_maps())
         n_seg, ns = self.n_segments, self.n_steps * self.n_path
         w = jnp.einsum("kln,n->kl", a, z)
-        # one forward-over-forward pass per segment gives the outputs, their Jacobian and the
-        # full second-derivative tensor (a single trace of the segment: small compile)
-        def both(u):
-            o = self.segment(u)
-            return o, o
-
-        def first(u):
-            jac, o = jax.jacfwd(both, has_aux=True)(u)
-            return jac, (jac, o)
-
-        def all_k(wk):
-            d2, (jac, o) = jax.jacfwd(first, has_aux=True)(wk)
-            return o, jac, d2
-
-        outs, jac_w, d2_w = jax.vmap(all_k)(w)
+        # outputs, Jacobians and second-derivative tensors of every segment by forward
+        # sensitivity integration (see `segment_taylor`)
+        outs, jac_w, d2_w = self.segment_taylor(w)
         f, c, g = self._assemble(z, outs)
         # per-segment output weights y_k = dL/do_k
         n_cont = 3 * n_seg
