@@ -103,6 +103,16 @@ def spline_eval(values: Float[Array, " m"], moments: Float[Array, " m"], u: Floa
     return r * y0 + s * y1 + ((r**3 - r) * m0 + (s**3 - s) * m1) / 6.0
 
 
+def _step_saveat(include_start: bool) -> diffrax.SaveAt:
+    """Save at every fixed step (and optionally at the start).
+
+    The fixed steps land on the dense grid tau = 1/n_steps, ..., 1, so this equals ``SaveAt(ts=...)``
+    on that grid without interpolation and without the runtime ``saveat.ts`` checks, which are host
+    callbacks (they would keep the compiled solver out of JAX's persistent compilation cache).
+    """
+    return diffrax.SaveAt(t0=include_start, steps=True)
+
+
 def second_order_jvp(fun, x: Float[Array, " d"], x1: Float[Array, "d p"], x2: Float[Array, "d p p"]):
     """Value, first and second derivatives of ``fun(x(w))`` in w from the Taylor coefficients of x.
 
@@ -265,7 +275,7 @@ class Transcription(eqx.Module):
             cols += [(d - p.elevator_limit) / ALPHA_SCALE, (-p.elevator_limit - d) / ALPHA_SCALE]
         return jnp.stack(cols, axis=-1)
 
-    def _solve_segment(self, w, *, ts, adjoint):
+    def _solve_segment(self, w, *, include_start, adjoint):
         c_ = self.intervals_per_segment
         x0 = w[:3] * jnp.array([H_SCALE, V_SCALE, 1.0])
         tf = w[3] * T_SCALE
@@ -285,8 +295,8 @@ class Transcription(eqx.Module):
             dt0=1.0 / self.n_steps,
             y0=y0,
             stepsize_controller=diffrax.ConstantStepSize(),
-            saveat=diffrax.SaveAt(ts=ts),
-            max_steps=self.n_steps + 1,
+            saveat=_step_saveat(include_start),
+            max_steps=self.n_steps,
             adjoint=adjoint,
             throw=False,
         )
@@ -294,8 +304,8 @@ class Transcription(eqx.Module):
 
     def segment(self, w: Float[Array, " n_local"]) -> Float[Array, " n_out"]:
         """Outputs of one segment: scaled end state (5) then dense path constraints, flattened."""
-        ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
-        ys = self._solve_segment(w, ts=ts, adjoint=diffrax.ForwardMode())
+        ts = np.arange(1, self.n_steps + 1) / self.n_steps
+        ys = self._solve_segment(w, include_start=False, adjoint=diffrax.ForwardMode())
         return self._outputs(w, ys, ts)
 
     def _outputs(self, w, ys, ts):
@@ -348,7 +358,7 @@ class Transcription(eqx.Module):
         y0 = jnp.concatenate([w[:, :3] * scale_x, jnp.zeros((n_seg, 2), w.dtype)], axis=1)
         y1_0 = jnp.zeros((n_seg, 5, nl), w.dtype).at[:, jnp.arange(3), jnp.arange(3)].set(scale_x)
         y2_0 = jnp.zeros((n_seg, 5, nl, nl), w.dtype)
-        ts = jnp.arange(1, self.n_steps + 1) / self.n_steps
+        ts = np.arange(1, self.n_steps + 1) / self.n_steps
         sol = diffrax.diffeqsolve(
             diffrax.ODETerm(field),
             diffrax.Tsit5(),
@@ -357,8 +367,8 @@ class Transcription(eqx.Module):
             dt0=1.0 / self.n_steps,
             y0=(y0, y1_0, y2_0),
             stepsize_controller=diffrax.ConstantStepSize(),
-            saveat=diffrax.SaveAt(ts=ts),
-            max_steps=self.n_steps + 1,
+            saveat=_step_saveat(False),
+            max_steps=self.n_steps,
             adjoint=diffrax.ForwardMode(),
             throw=False,
         )
@@ -506,8 +516,8 @@ class Transcription(eqx.Module):
         tf = tf_s * T_SCALE
         a = jnp.asarray(self.local_maps())
         w = jnp.einsum("kln,n->kl", a, z)
-        ts = jnp.arange(0, self.n_steps + 1) / self.n_steps
-        ys = jax.vmap(lambda wk: self._solve_segment(wk, ts=ts, adjoint=diffrax.RecursiveCheckpointAdjoint()))(w)
+        ts = np.arange(0, self.n_steps + 1) / self.n_steps
+        ys = jax.vmap(lambda wk: self._solve_segment(wk, include_start=True, adjoint=diffrax.RecursiveCheckpointAdjoint()))(w)
         alpha = jax.vmap(lambda wk: spline_eval(wk[4 : 5 + c_], wk[5 + c_ :], ts * c_))(w) * ALPHA_SCALE
         seg_t = (jnp.arange(self.n_segments)[:, None] + ts[None, :]) * tf / self.n_segments
         # accumulate the quadratures across segments
