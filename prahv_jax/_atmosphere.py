@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import constants as c
+from ._autodiff import elementwise_derivatives
 from ._custom_types import Array, ArrayLike, Float
 
 
@@ -108,47 +109,6 @@ def _state(z: Array, t_m: Array, pressure: Array) -> AtmosphereState:
     )
 
 
-def elementwise_derivatives(fn):
-    """Wrap an elementwise function of altitude so its derivatives are computed at the primal point only.
-
-    ``fn`` maps an array of altitudes to a pytree of arrays of the same shape, each element
-    depending on its own altitude only. The wrapper has the same values and the same derivatives
-    of every order (exact autodiff of ``fn``), but its JVP rule evaluates ``dfn/dz`` (recursively
-    wrapped) at the primal altitudes and multiplies it by the tangent. Under forward-mode
-    Jacobians and Hessians -- `jax.vmap` of `jax.jvp` over many tangent directions -- the
-    atmosphere then runs once per altitude instead of once per tangent direction: the layer
-    formulas (logs, exponentials, blending weights) cost as much as one primal evaluation per
-    derivative order instead of one per direction.
-
-    Args:
-        fn: ``z [m] -> pytree`` (elementwise).
-
-    Returns:
-        The wrapped function.
-
-    Example:
-        >>> f = elementwise_derivatives(jnp.sin)
-        >>> float(jax.grad(jax.grad(f))(0.5)) == float(-jnp.sin(0.5))
-        True
-    """
-
-    @jax.custom_jvp
-    def wrapped(z):
-        return fn(z)
-
-    @wrapped.defjvp
-    def _jvp(primals, tangents):
-        (z,), (tz,) = primals, tangents
-
-        def derivative(zz):
-            return jax.jvp(fn, (zz,), (jnp.ones_like(zz),))[1]
-
-        slope = elementwise_derivatives(derivative)(z)
-        return wrapped(z), jax.tree_util.tree_map(lambda d: d * tz, slope)
-
-    return wrapped
-
-
 class US1976(AbstractAtmosphere):
     """US Standard Atmosphere 1976, 0-86 km geometric altitude.
 
@@ -169,7 +129,7 @@ class US1976(AbstractAtmosphere):
     def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
         z = jnp.asarray(altitude)
         z = z.astype(jnp.result_type(z.dtype, float))  # float32 stays float32, ints become float
-        return elementwise_derivatives(self._evaluate)(z)
+        return elementwise_derivatives(lambda _, zz: self._evaluate(zz))((), z)
 
     def _evaluate(self, z: Array) -> AtmosphereState:
         h = geopotential_altitude(z)
@@ -227,7 +187,7 @@ class SmoothUS1976(AbstractAtmosphere):
     def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
         z = jnp.asarray(altitude)
         z = z.astype(jnp.result_type(z.dtype, float))
-        return elementwise_derivatives(self._evaluate)(z)
+        return elementwise_derivatives(lambda _, zz: self._evaluate(zz))((), z)
 
     def _evaluate(self, z: Array) -> AtmosphereState:
         h = geopotential_altitude(z)[..., None]

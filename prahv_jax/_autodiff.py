@@ -1,0 +1,80 @@
+"""Forward-mode helpers: derivatives of elementwise functions evaluated at the primal point only."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from jax.custom_derivatives import SymbolicZero
+
+
+def elementwise_derivatives(fn):
+    """Wrap an elementwise function of a few scalar fields so its derivatives are taken at the primal point.
+
+    ``fn(params, *xs)`` takes a pytree of parameters and k arrays of one shape, and returns a
+    pytree of arrays whose trailing dimensions are that shape, each element depending only on the
+    same element of every input. The wrapper has the same values and the same derivatives of every
+    order (exact autodiff of ``fn``), but its JVP rule evaluates the k partial derivatives
+    (recursively wrapped, so higher orders work the same way) at the primal inputs and contracts
+    them with the tangents:
+
+    .. math::  \dot f = \sum_i \frac{\partial f}{\partial x_i} \dot x_i
+               + \frac{\partial f}{\partial p} \dot p .
+
+    Under forward-mode Jacobians and Hessians -- `jax.vmap` of `jax.jvp` over many tangent
+    directions -- ``fn`` and its partials then run once per element (k^order directions at the
+    primal width) instead of once per tangent direction; each direction costs k multiply-adds.
+    This is what makes the glide's exact Hessians cheap: the atmosphere layers, the pitch trim and
+    the aerodynamic polynomials are evaluated at the primal point, not in every one of the ~200
+    second-order tangent lanes. Parameter tangents (e.g. a design study differentiating through
+    the aero model) are pushed through ``fn`` by ordinary forward mode; when they are symbolically
+    zero nothing is computed for them.
+
+    Args:
+        fn: ``(params, *xs) -> pytree`` (elementwise in every x).
+
+    Returns:
+        The wrapped function (same signature).
+
+    Example:
+        >>> f = elementwise_derivatives(lambda p, x, y: jnp.sin(x) * y * p)
+        >>> float(jax.grad(jax.grad(f, 1), 1)(3.0, 0.5, 2.0)) == float(-jnp.sin(0.5) * 2.0 * 3.0)
+        True
+    """
+
+    @jax.custom_jvp
+    def wrapped(params, *xs):
+        return fn(params, *xs)
+
+    def _jvp(primals, tangents):
+        params, xs = primals[0], primals[1:]
+        t_params, t_xs = tangents[0], tangents[1:]
+        k = len(xs)
+
+        def partials(pp, *xx):
+            # the k partial derivatives of fn, stacked on a new leading axis (one batched jvp)
+            ones = [jnp.ones_like(x) for x in xx]
+
+            def along(e):
+                return jax.jvp(lambda *x_: fn(pp, *x_), xx, tuple(e[i] * ones[i] for i in range(k)))[1]
+
+            return jax.vmap(along)(jnp.eye(k, dtype=jnp.result_type(*xx)))
+
+        slopes = elementwise_derivatives(partials)(params, *xs)
+        live = [i for i in range(k) if not isinstance(t_xs[i], SymbolicZero)]
+        out = wrapped(params, *xs)
+        if live:
+            tangent = jax.tree_util.tree_map(lambda s: sum(s[i] * t_xs[i] for i in live), slopes)
+        else:
+            tangent = jax.tree_util.tree_map(jnp.zeros_like, out)
+        p_leaves = jax.tree_util.tree_leaves(t_params, is_leaf=lambda t: isinstance(t, SymbolicZero))
+        if any(not isinstance(t, SymbolicZero) for t in p_leaves):
+            t_p = jax.tree_util.tree_map(
+                lambda t, p: jnp.zeros_like(p) if isinstance(t, SymbolicZero) else t, t_params, params,
+                is_leaf=lambda t: isinstance(t, SymbolicZero),
+            )
+            dp = jax.jvp(lambda pp: fn(pp, *xs), (params,), (t_p,))[1]
+            tangent = jax.tree_util.tree_map(jnp.add, tangent, dp)
+        return out, tangent
+
+    wrapped.defjvp(_jvp, symbolic_zeros=True)
+    return wrapped
