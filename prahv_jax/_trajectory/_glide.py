@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import time
 from typing import NamedTuple
 
@@ -13,6 +12,8 @@ import numpy as np
 
 from .. import units
 from .._errors import PrahvInputError
+from ._compile_cache import compiled_solver
+from ._compile_cache import enable_compilation_cache as enable_compilation_cache
 from ._problem import GlideProblem
 from ._solver import NLPResult, SolverOptions, interior_point
 from ._transcription import Transcription
@@ -57,35 +58,6 @@ class GlideSolution(NamedTuple):
     transcription: Transcription
     trajectory: dict
     resim: Resimulation | None
-
-
-def enable_compilation_cache(path: str | None = None) -> str:
-    """Turn on JAX's persistent compilation cache (default ``~/.cache/prahv_jax/jax``); returns the folder."""
-    path = path or os.environ.get("PRAHV_JAX_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "prahv_jax", "jax")
-    os.makedirs(path, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
-    return path
-
-
-_COMPILED: dict = {}
-"""In-process cache of compiled solvers: a homotopy re-solves the same structure with new arrays."""
-
-
-def _compiled_solver(run, static, options, args):
-    """Compile ``run(*args)`` once per (transcription structure, options, argument shapes)."""
-    leaves, treedef = jax.tree_util.tree_flatten(args)
-    try:
-        key = (static, options, treedef, tuple((np.shape(x), np.dtype(getattr(x, "dtype", np.result_type(x))).str) for x in leaves))
-        hash(key)
-    except TypeError:  # an unhashable static part: no caching
-        return jax.jit(run).lower(*args).compile()
-    if key not in _COMPILED:
-        if len(_COMPILED) >= 16:
-            _COMPILED.pop(next(iter(_COMPILED)))
-        _COMPILED[key] = jax.jit(run).lower(*args).compile()
-    return _COMPILED[key]
 
 
 def solve_glide(
@@ -149,16 +121,19 @@ def solve_glide(
 
     def run(dyn, z0, lam0, mu0):
         t = eqx.combine(dyn, static)
-        return interior_point(t.evaluate, t.derivatives, z0, n_eq=t.n_eq, n_ineq=t.n_ineq, lam0=lam0, mu0=mu0, options=options)
+        res = interior_point(t.evaluate, t.derivatives, z0, n_eq=t.n_eq, n_ineq=t.n_ineq, lam0=lam0, mu0=mu0, options=options)
+        # the dense trajectory of the solution in the same program (one compile, one cache entry)
+        return tuple(res), t.trajectory(res.z)
 
     t0 = time.perf_counter()
-    compiled = _compiled_solver(run, static, options, (dyn, z0, lam0, mu0))
+    compiled = compiled_solver(run, static, options, (dyn, z0, lam0, mu0))
     t1 = time.perf_counter()
-    res: NLPResult = jax.block_until_ready(compiled(dyn, z0, lam0, mu0))
+    out = jax.block_until_ready(compiled(dyn, z0, lam0, mu0))
     t2 = time.perf_counter()
+    res = NLPResult(*out[0])
+    traj = {k: np.asarray(v) for k, v in out[1].items()}
 
     z = np.asarray(res.z)
-    traj = {k: np.asarray(v) for k, v in trajectory_of(tr, res.z).items()}
     converged = bool(res.converged)
     viol = float(res.violation)
     status = "acceptable" if bool(res.acceptable) else "optimal"

@@ -196,8 +196,34 @@ class Transcription(eqx.Module):
 
     @property
     def n_local(self) -> int:
-        """Per-segment local inputs: node state (3), t_f (1), control values and moments."""
-        return 4 + 2 * (self.intervals_per_segment + 1)
+        """Per-segment local inputs: node state (3), t_f (1), the segment's C + 1 control values and
+        the spline moments at its two ends (the interior moments follow from C2 continuity)."""
+        return 4 + (self.intervals_per_segment + 1) + 2
+
+    def _interior_moments(self) -> np.ndarray:
+        """Matrix R with interior moments = R @ [values (C+1), M_start, M_end] (unit knot spacing).
+
+        A cubic spline's moments satisfy ``M_{i-1} + 4 M_i + M_{i+1} = 6 (y_{i-1} - 2 y_i + y_{i+1})``
+        at every interior knot, so inside one segment they follow from its values and end moments.
+        """
+        c_ = self.intervals_per_segment
+        r = np.zeros((max(c_ - 1, 0), c_ + 3))
+        if c_ < 2:
+            return r
+        t = np.diag(np.full(c_ - 1, 4.0)) + np.diag(np.ones(c_ - 2), 1) + np.diag(np.ones(c_ - 2), -1)
+        rhs = np.zeros((c_ - 1, c_ + 3))
+        for i in range(1, c_):
+            rhs[i - 1, i - 1 : i + 2] = 6.0 * np.array([1.0, -2.0, 1.0])
+        rhs[0, c_ + 1] -= 1.0
+        rhs[-1, c_ + 2] -= 1.0
+        return np.linalg.solve(t, rhs)
+
+    def _spline(self, w):
+        """(values, moments) of the segment's spline pieces from its local inputs w."""
+        c_ = self.intervals_per_segment
+        p = w[4:]
+        inner = jnp.asarray(self._interior_moments(), w.dtype) @ p
+        return p[: c_ + 1], jnp.concatenate([p[c_ + 1 : c_ + 2], inner, p[c_ + 2 :]])
 
     def split(self, z: Float[Array, " n"]):
         """Unpack z into (nodes (N+1, 3) scaled, alpha nodes scaled, t_f scaled)."""
@@ -220,7 +246,8 @@ class Transcription(eqx.Module):
             a[k, 3, n - 1] = 1.0
             for j in range(c_ + 1):
                 a[k, 4 + j, off_a + k * c_ + j] = 1.0
-                a[k, 5 + c_ + j, off_a : off_a + self.n_nodes] = spl[k * c_ + j]
+            a[k, 5 + c_, off_a : off_a + self.n_nodes] = spl[k * c_]
+            a[k, 6 + c_, off_a : off_a + self.n_nodes] = spl[(k + 1) * c_]
         return a
 
     # ---- physics ---------------------------------------------------------------------------
@@ -279,7 +306,7 @@ class Transcription(eqx.Module):
         c_ = self.intervals_per_segment
         x0 = w[:3] * jnp.array([H_SCALE, V_SCALE, 1.0])
         tf = w[3] * T_SCALE
-        vals, moms = w[4 : 5 + c_], w[5 + c_ :]
+        vals, moms = self._spline(w)
         scale = tf / self.n_segments
 
         def field(tau, y, args):
@@ -311,7 +338,7 @@ class Transcription(eqx.Module):
     def _outputs(self, w, ys, ts):
         """Segment outputs from its saved states ys (n_steps, 5) at the step points ts."""
         c_ = self.intervals_per_segment
-        alpha = spline_eval(w[4 : 5 + c_], w[5 + c_ :], ts * c_) * ALPHA_SCALE
+        alpha = spline_eval(*self._spline(w), ts * c_) * ALPHA_SCALE
         g = self.path_values(ys[:, 0], ys[:, 1], ys[:, 2], alpha)
         end = ys[-1] / jnp.array([H_SCALE, V_SCALE, 1.0, DIST_SCALE, DIST_SCALE])
         return jnp.concatenate([end, jnp.ravel(g)])
@@ -343,7 +370,7 @@ class Transcription(eqx.Module):
         def seg_field(tau, yk, y1k, y2k, wk):
             def f(x):
                 u = x[5:]
-                alpha = spline_eval(u[4 : 5 + c_], u[5 + c_ :], tau * c_) * ALPHA_SCALE
+                alpha = spline_eval(*self._spline(u), tau * c_) * ALPHA_SCALE
                 return (u[3] * T_SCALE / n_seg) * self.rates(x[:5], alpha)
 
             x = jnp.concatenate([yk, wk])
@@ -518,7 +545,7 @@ class Transcription(eqx.Module):
         w = jnp.einsum("kln,n->kl", a, z)
         ts = np.arange(0, self.n_steps + 1) / self.n_steps
         ys = jax.vmap(lambda wk: self._solve_segment(wk, include_start=True, adjoint=diffrax.RecursiveCheckpointAdjoint()))(w)
-        alpha = jax.vmap(lambda wk: spline_eval(wk[4 : 5 + c_], wk[5 + c_ :], ts * c_))(w) * ALPHA_SCALE
+        alpha = jax.vmap(lambda wk: spline_eval(*self._spline(wk), ts * c_))(w) * ALPHA_SCALE
         seg_t = (jnp.arange(self.n_segments)[:, None] + ts[None, :]) * tf / self.n_segments
         # accumulate the quadratures across segments
         offs = jnp.concatenate([jnp.zeros((1, 2)), jnp.cumsum(ys[:, -1, 3:], axis=0)[:-1]])
