@@ -88,6 +88,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     from prahv_jax import constants as c
     from prahv_jax._trajectory._problem import parse_case
 
+    t_setup = time.perf_counter()  # building the NLP (CasADi's counterpart of JAX tracing) is timed too
     b = parse_case(case)
     s_ref, g0 = c.PAPER_S_REF_M2, c.G0
     deg = math.pi / 180.0
@@ -181,6 +182,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     opti.minimize(-J)
     opti.solver("ipopt", {"print_time": False}, {"print_level": int(os.environ.get("IPOPT_PRINT", "0")), "tol": 1e-8, "max_iter": 3000, "sb": "yes"})
     t0 = time.perf_counter()
+    setup = t0 - t_setup
     tried = []
 
     def attempt():
@@ -217,7 +219,7 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
     wall = time.perf_counter() - t0
     if sol is None:  # IPOPT failed from the crude start and by continuation: say so, no optimum
         return {"method": "casadi_ipopt_lgr", "case": case, "intervals": intervals, "degree": degree, "converged": False,
-                "ipopt_status": " then ".join(tried), "wall_seconds": wall}
+                "ipopt_status": " then ".join(tried), "wall_seconds": wall, "setup_seconds": setup}
     dist = float(sol.value(J)) * 1e6
     tf_v = float(sol.value(tf))
     # the other distance by the same quadrature
@@ -242,6 +244,8 @@ def solve_collocation(case: str, *, q_max=None, elevator_limit_deg=None, objecti
         "max_altitude_m": float(st[:, 0].max() * 1e4),
         "alpha_at_limit_fraction": float(np.mean(np.abs(al_v) > 9.99 * deg)),
         "wall_seconds": wall,
+        "setup_seconds": setup,
+        "total_seconds": setup + wall,
         "converged": True,
         "ipopt_status": " then ".join(tried + [opti.stats()["return_status"]]),
         "continuation": bool(tried),
@@ -283,7 +287,13 @@ def main(argv=None):
     ap.add_argument("--objective", default="path", choices=("path", "range"))
     ap.add_argument("--intervals", type=int, default=60)
     ap.add_argument("--skip-jax", action="store_true")
+    ap.add_argument("--cache", action="store_true",
+                    help="JAX persistent compilation cache and serialised programs (a repeated run skips tracing and compiling)")
     args = ap.parse_args(argv)
+    if args.cache:
+        from prahv_jax._trajectory._glide import enable_compilation_cache
+
+        enable_compilation_cache()
     kw = dict(q_max=args.qmax_w_m2, elevator_limit_deg=args.elevator_limit_deg, objective=args.objective)
     col = solve_collocation(args.case, intervals=args.intervals, **kw)
     print(json.dumps(col), flush=True)
@@ -298,8 +308,11 @@ def main(argv=None):
         **{f"rel_diff_{k}": (jx[k] - col[k]) / col[k] if col.get("converged") and jx.get("converged") else None
            for k in ("final_time_s", "path_length_m", "range_m", "peak_heating_w_m2")},
         "casadi_wall_s": col["wall_seconds"],
+        "casadi_setup_plus_solve_s": col.get("total_seconds"),
         "jax_compile_s": jx["compile_seconds"],
         "jax_solve_s": jx["solve_seconds"],
+        "jax_compile_plus_solve_s": jx["compile_seconds"] + jx["solve_seconds"],
+        "jax_cache": bool(args.cache),
         "jax_wall_s": jx["wall_seconds_including_compile_and_verification"],
     }
     print(json.dumps(cmp), flush=True)

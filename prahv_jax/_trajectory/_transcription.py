@@ -349,7 +349,8 @@ class Transcription(eqx.Module):
         Forward sensitivity integration: each segment's state is carried as its second-order Taylor
         expansion in the local inputs, ``y(w + d) = y + Y1 d + d.Y2.d / 2``, and diffrax integrates
         the augmented ODE (the first- and second-order variational equations, whose right-hand side
-        is nested `jax.jacfwd` of the vector field) with the same fixed Tsit5 steps. For an explicit
+        is one nested forward-mode pass of the vector field seeded with the sensitivities,
+        `second_order_jvp`) with the same fixed Tsit5 steps. For an explicit
         Runge-Kutta method with fixed steps this is exactly the derivative of the discrete flow
         (differentiating each stage is the variational system's stage), so the result equals
         ``jacfwd(jacfwd(segment))`` to rounding -- but the integrator's loop is traced once, not
