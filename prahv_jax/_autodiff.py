@@ -8,7 +8,7 @@ from jax.custom_derivatives import SymbolicZero
 
 
 def elementwise_derivatives(fn):
-    """Wrap an elementwise function of a few scalar fields so its derivatives are taken at the primal point.
+    r"""Wrap an elementwise function of a few scalar fields so its derivatives are taken at the primal point.
 
     ``fn(params, *xs)`` takes a pytree of parameters and k arrays of one shape, and returns a
     pytree of arrays whose trailing dimensions are that shape, each element depending only on the
