@@ -157,6 +157,7 @@ from ._trajectory._solver import NLPResult as NLPResult
 from ._trajectory._verification import resimulate as resimulate
 from ._trajectory._verification import Resimulation as Resimulation
 from ._trajectory._glide import solve_glide as solve_glide
+from ._trajectory._compile_cache import enable_compilation_cache as enable_compilation_cache
 from ._trajectory._glide import GlideSolution as GlideSolution
 from ._trajectory._glide import solution_summary as solution_summary
 from ._trajectory._continuation import solve_by_continuation as solve_by_continuation

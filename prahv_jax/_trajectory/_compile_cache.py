@@ -39,6 +39,10 @@ def enable_compilation_cache(path: str | None = None) -> str:
 
     Returns:
         The folder.
+
+    Example:
+        >>> import prahv_jax as pj
+        >>> folder = pj.enable_compilation_cache()  # doctest: +SKIP
     """
     path = path or os.environ.get("PRAHV_JAX_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "prahv_jax", "jax")
     os.makedirs(path, exist_ok=True)
