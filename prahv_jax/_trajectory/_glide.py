@@ -14,7 +14,7 @@ from .. import units
 from .._errors import PrahvInputError
 from ._compile_cache import compiled_solver
 from ._compile_cache import enable_compilation_cache as enable_compilation_cache
-from ._problem import GlideProblem
+from ._problem import Boundary, GlideProblem
 from ._solver import NLPResult, SolverOptions, interior_point
 from ._transcription import Transcription
 from ._verification import Resimulation, evaluate_of, resimulate, trajectory_of
@@ -117,7 +117,11 @@ def solve_glide(
 
     # the arrays of the transcription (aero coefficients, Q_max) are inputs of the compiled solver,
     # not constants, so the persistent cache serves e.g. a homotopy in Q_max with one compile
-    dyn, static = eqx.partition(tr, eqx.is_array)
+    # the boundary values are inputs too (and the case name left out), so every case with these
+    # sizes and constraints shares one program
+    b = problem.boundary
+    traced = Boundary(*(jnp.asarray(x, z0.dtype) for x in (b.h0, b.v0, b.hf, b.vf)))
+    dyn, static = eqx.partition(eqx.tree_at(lambda t: t.problem.boundary, tr, traced), eqx.is_array)
 
     def run(dyn, z0, lam0, mu0):
         t = eqx.combine(dyn, static)

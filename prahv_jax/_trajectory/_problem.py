@@ -58,16 +58,19 @@ class Boundary(eqx.Module):
         hf: final altitude [m]. vf: final speed [m/s].
         name: case label, e.g. ``B(30,10-5,5)`` (informational).
 
+    The four values are pytree leaves (host floats here); `solve_glide` turns them into arrays for
+    its compiled program, so every case with the same sizes and constraint set shares one program.
+
     Example:
         >>> b = parse_case("B(30,10-5,5)")
         >>> round(b.v0)
         3017
     """
 
-    h0: float = eqx.field(static=True)
-    v0: float = eqx.field(static=True)
-    hf: float = eqx.field(static=True)
-    vf: float = eqx.field(static=True)
+    h0: float
+    v0: float
+    hf: float
+    vf: float
     name: str = eqx.field(static=True, default="")
 
 

@@ -427,15 +427,16 @@ class Transcription(eqx.Module):
         return m.reshape(self.n_segments, -1)
 
     def _linear_parts(self):
-        """Linear equality rows (E z - e) and inequality rows (G z - g) as NumPy arrays."""
+        """Linear equality rows (E z - e) and inequality rows (G z - g): E, G and g as NumPy arrays, e
+        (the boundary values, which may be traced) as a JAX array."""
         n = self.n_variables
         b = self.problem.boundary
-        e_rows, e_rhs = [], []
-        for idx, val in ((0, b.h0 / H_SCALE), (1, b.v0 / V_SCALE), (3 * self.n_segments, b.hf / H_SCALE), (3 * self.n_segments + 1, b.vf / V_SCALE)):
+        e_rows = []
+        for idx in (0, 1, 3 * self.n_segments, 3 * self.n_segments + 1):
             r = np.zeros(n)
             r[idx] = 1.0
             e_rows.append(r)
-            e_rhs.append(val)
+        e_rhs = jnp.stack([jnp.asarray(b.h0) / H_SCALE, jnp.asarray(b.v0) / V_SCALE, jnp.asarray(b.hf) / H_SCALE, jnp.asarray(b.vf) / V_SCALE])
         g_rows, g_rhs = [], []
         for k in range(self.n_segments + 1):
             for sgn in (1.0, -1.0):
@@ -448,7 +449,7 @@ class Transcription(eqx.Module):
             r[-1] = sgn
             g_rows.append(r)
             g_rhs.append(val)
-        return np.array(e_rows), np.array(e_rhs), np.array(g_rows), np.array(g_rhs)
+        return np.array(e_rows), e_rhs, np.array(g_rows), np.array(g_rhs)
 
     @property
     def n_eq(self) -> int:
