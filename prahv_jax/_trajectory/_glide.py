@@ -14,7 +14,7 @@ from .. import units
 from .._errors import PrahvInputError
 from ._compile_cache import compiled_solver
 from ._compile_cache import enable_compilation_cache as enable_compilation_cache
-from ._problem import Boundary, GlideProblem
+from ._problem import GlideProblem
 from ._solver import NLPResult, SolverOptions, interior_point
 from ._transcription import Transcription
 from ._verification import Resimulation, evaluate_of, resimulate, trajectory_of
@@ -119,9 +119,7 @@ def solve_glide(
     # not constants, so the persistent cache serves e.g. a homotopy in Q_max with one compile
     # the boundary values are inputs too (and the case name left out), so every case with these
     # sizes and constraints shares one program
-    b = problem.boundary
-    traced = Boundary(*(jnp.asarray(x, z0.dtype) for x in (b.h0, b.v0, b.hf, b.vf)))
-    dyn, static = eqx.partition(eqx.tree_at(lambda t: t.problem.boundary, tr, traced), eqx.is_array)
+    dyn, static = eqx.partition(tr.with_array_boundary(), eqx.is_array)
 
     def run(dyn, z0, lam0, mu0):
         t = eqx.combine(dyn, static)
@@ -156,7 +154,7 @@ def solve_glide(
         )
         if problem.q_max is not None:
             message += f"; the heating limit {float(problem.q_max):.3g} W/m^2 may be below what this case can reach"
-    resim = resimulate(tr, res.z) if verify else None
+    resim = resimulate(tr, res.z, trajectory=traj) if verify else None
     return GlideSolution(
         converged=converged,
         message=message,

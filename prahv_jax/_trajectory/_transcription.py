@@ -43,7 +43,7 @@ from .. import units
 from .._custom_types import Array, Float
 from .._dynamics import aero_forces
 from .._trim import trim_elevator
-from ._problem import GlideProblem
+from ._problem import Boundary, GlideProblem
 
 H_SCALE: float = 10.0 * units.KM
 """Altitude scale [m]."""
@@ -167,6 +167,17 @@ class Transcription(eqx.Module):
     n_segments: int = eqx.field(static=True, default=10)
     intervals_per_segment: int = eqx.field(static=True, default=4)
     steps_per_interval: int = eqx.field(static=True, default=4)
+
+    def with_array_boundary(self) -> "Transcription":
+        """This transcription with its boundary values as arrays and no case name.
+
+        Compiled programs then take the boundary values as inputs, so every case with the same
+        sizes and constraint set shares one compilation.
+        """
+        b = self.problem.boundary
+        dtype = jnp.result_type(float)
+        arrays = Boundary(*(jnp.asarray(x, dtype) for x in (b.h0, b.v0, b.hf, b.vf)))
+        return eqx.tree_at(lambda t: t.problem.boundary, self, arrays)
 
     # ---- sizes and layout ------------------------------------------------------------------
     @property

@@ -67,12 +67,43 @@ def pchip_control(t: Float[Array, " m"], alpha: Float[Array, " m"]):
     coef = jnp.asarray(p.c)  # (4, m-1), highest power first
 
     def evaluate(tt):
-        i = jnp.clip(jnp.searchsorted(breaks, tt, side="right") - 1, 0, breaks.shape[0] - 2)
-        d = tt - breaks[i]
-        c3, c2, c1, c0 = coef[0, i], coef[1, i], coef[2, i], coef[3, i]
-        return ((c3 * d + c2) * d + c1) * d + c0
+        return _pchip_at(breaks, coef, tt)
 
     return breaks, coef, evaluate
+
+
+def _pchip_at(breaks, coef, tt):
+    """Piecewise cubic with highest-power-first coefficients (4, m-1) on breaks (m,) at tt."""
+    i = jnp.clip(jnp.searchsorted(breaks, tt, side="right") - 1, 0, breaks.shape[0] - 2)
+    d = tt - breaks[i]
+    c3, c2, c1, c0 = coef[0, i], coef[1, i], coef[2, i], coef[3, i]
+    return ((c3 * d + c2) * d + c1) * d + c0
+
+
+@eqx.filter_jit
+def _integrate(tr, breaks, coef, tf, y0, ts_out, t_dense, *, rtol: float, atol: float):
+    """Adaptive Dopri8 run of the dynamics under the PCHIP control (compiled once per structure)."""
+    scale = jnp.array([1e4, 1e3, 1.0, 1e6, 1e6])
+
+    def field(tt, y, args):
+        return tr.rates(y * scale, _pchip_at(breaks, coef, tt)) / scale
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field),
+        diffrax.Dopri8(),
+        t0=0.0,
+        t1=tf,
+        dt0=tf / 1000.0,
+        y0=y0 / scale,
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, jump_ts=breaks),
+        saveat=diffrax.SaveAt(t1=True, dense=True),
+        max_steps=100_000,
+        throw=False,
+    )
+    out = jax.vmap(sol.evaluate)(ts_out) * scale
+    out = out.at[-1].set(sol.ys[-1] * scale)
+    dense = jax.vmap(sol.evaluate)(jnp.clip(t_dense, 0.0, tf)) * scale
+    return out, dense, jax.vmap(lambda tt: _pchip_at(breaks, coef, tt))(ts_out)
 
 
 @eqx.filter_jit
@@ -87,7 +118,8 @@ def evaluate_of(transcription, z):
     return transcription.evaluate(z)
 
 
-def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, atol: float = 1e-10, n_out: int = 401) -> Resimulation:
+def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, atol: float = 1e-10, n_out: int = 401,
+               trajectory: dict | None = None) -> Resimulation:
     """Re-simulate the PCHIP-interpolated optimal control with adaptive Dopri8.
 
     Args:
@@ -95,6 +127,8 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
         z: solution vector.
         rtol, atol: step-control tolerances (scaled states).
         n_out: output points.
+        trajectory: the solution's dense trajectory (`Transcription.trajectory`) if already at
+            hand, else computed here.
 
     Returns:
         A `Resimulation`.
@@ -103,48 +137,31 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
         >>> # r = resimulate(tr, solution.z); r.altitude_error < 1e-3
     """
     tr = transcription
-    traj = trajectory_of(tr, z)
+    run = tr.with_array_boundary()  # one compilation for every case of this structure
+    traj = trajectory if trajectory is not None else trajectory_of(run, z)
     t = np.asarray(traj["time"]).ravel()
     a = np.asarray(traj["alpha"]).ravel()
     keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, t[-1])])
     t_u, a_u = t[keep], a[keep]
-    breaks, _, alpha_of_t = pchip_control(t_u, a_u)
+    breaks, coef, _ = pchip_control(t_u, a_u)
     tf = float(traj["final_time"])
     y0 = jnp.array([traj["altitude"][0, 0], traj["speed"][0, 0], traj["flight_path_angle"][0, 0], 0.0, 0.0])
-    scale = jnp.array([1e4, 1e3, 1.0, 1e6, 1e6])
-
-    def field(tt, y, args):
-        return tr.rates(y * scale, alpha_of_t(tt)) / scale
-
     ts_out = jnp.linspace(0.0, tf, n_out)
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field),
-        diffrax.Dopri8(),
-        t0=0.0,
-        t1=tf,
-        dt0=tf / 1000.0,
-        y0=y0 / scale,
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol, jump_ts=breaks),
-        saveat=diffrax.SaveAt(t1=True, dense=True),
-        max_steps=100_000,
-        throw=False,
+    out, dense, alpha_out = (
+        np.asarray(x) for x in _integrate(run, breaks, coef, jnp.asarray(tf), y0, ts_out, jnp.asarray(t_u), rtol=rtol, atol=atol)
     )
-    sc = np.asarray(scale)
-    out = np.asarray(jax.vmap(sol.evaluate)(ts_out)) * sc
-    out[-1] = np.asarray(sol.ys[-1]) * sc
-    dense = np.asarray(jax.vmap(sol.evaluate)(jnp.clip(jnp.asarray(t_u), 0.0, tf))) * sc
     b = tr.problem.boundary
     hf, vf = out[-1, 0], out[-1, 1]
     a_f = float(tr.problem.vehicle.atmosphere(hf).speed_of_sound)
     dev = np.abs(dense[:, :3] - np.stack([np.asarray(traj[k]).ravel()[keep] for k in ("altitude", "speed", "flight_path_angle")], -1)).max(0)
-    _, c, _ = evaluate_of(tr, z)
+    _, c, _ = evaluate_of(run, z)
     cont = np.abs(np.asarray(c)[: 3 * tr.n_segments].reshape(-1, 3)).max(0) * np.array([1e4, 1e3, 1.0])
     return Resimulation(
         time=np.asarray(ts_out),
         altitude=out[:, 0],
         speed=out[:, 1],
         flight_path_angle=out[:, 2],
-        alpha=np.asarray(jax.vmap(alpha_of_t)(ts_out)),
+        alpha=alpha_out,
         final_altitude=float(hf),
         final_speed=float(vf),
         final_mach=float(vf / a_f),
