@@ -86,6 +86,10 @@ def test_target_failure_names_how_far_it_got(calls):
     assert log[-1][0] == pytest.approx(2.8e6)
     assert "homotopy converged down to Q_max" in sol.message
     assert len(log) == 2 + 2 * 2  # two stages, then two refinements, each retrying the target
+    # the feasibility edge found is returned beside the failed target: the last converged stage
+    mid = np.sqrt(0.95 * 5.0e6 * 2.8e6)
+    assert sol.nearest_feasible.converged
+    assert sol.nearest_feasible.q == pytest.approx(np.sqrt(mid * 2.8e6), rel=1e-12)
 
 
 def test_elevator_limit_lowered_from_the_unlimited_peak(calls):

@@ -72,7 +72,9 @@ class CaseResult:
         label: case label. converged, message: solver outcome. final_time [s], path_length [m],
         range [m], peak_heating [W/m^2], peak_elevator [rad], iterations, compile_seconds [s],
         solve_seconds [s], seconds (wall, with re-simulation) [s]; resim_error: largest relative
-        end-state error of the re-simulation [-] or None; trajectory: arrays for plots and NetCDF.
+        end-state error of the re-simulation [-] or None; trajectory: arrays for plots and NetCDF;
+        nearest: when the limit could not be reached, the converged stage at the tightest limit the
+        continuation reached (a `CaseResult` whose label names that limit), else None.
     """
 
     label: str
@@ -89,6 +91,7 @@ class CaseResult:
     seconds: float
     resim_error: float | None
     trajectory: dict
+    nearest: "CaseResult | None" = None
 
 
 def solve_case(spec: dict) -> CaseResult:
@@ -117,13 +120,25 @@ def solve_case(spec: dict) -> CaseResult:
     # limited cases are reached from the unlimited optimum (homotopies in the elevator limit and Q_max)
     sol = solve_by_continuation(prob, n_segments=spec["segments"], intervals_per_segment=spec["intervals"],
                                 steps_per_interval=spec["steps"], verify=spec["verify"])
+    nearest = None
+    if sol.nearest_feasible is not None:
+        edge = sol.nearest_feasible
+        p = edge.transcription.problem
+        limit = (f"Q_max {float(p.q_max):.6g} W/m^2" if spec["q_max"] else "") + (
+            f"|elevator| <= {np.degrees(float(p.elevator_limit)):.5g} deg" if spec["elevator_limit_deg"] and not spec["q_max"] else "")
+        nearest = _case_result(f"{spec['case']}, {limit} (feasibility edge)", edge, time.perf_counter() - t0)
+    return _case_result(spec["label"], sol, time.perf_counter() - t0, nearest=nearest)
+
+
+def _case_result(label: str, sol, seconds: float, *, nearest=None) -> CaseResult:
     r = sol.resim
     return CaseResult(
-        label=spec["label"], converged=bool(sol.converged), message=sol.message, final_time=float(sol.final_time),
+        label=label, converged=bool(sol.converged), message=sol.message, final_time=float(sol.final_time),
         path_length=float(sol.path_length), range=float(sol.range), peak_heating=float(sol.peak_heating),
         peak_elevator=float(sol.peak_elevator), iterations=int(sol.iterations), compile_seconds=float(sol.compile_seconds),
-        solve_seconds=float(sol.solve_seconds), seconds=time.perf_counter() - t0,
+        solve_seconds=float(sol.solve_seconds), seconds=seconds,
         resim_error=None if r is None else float(max(r.altitude_error, r.speed_error)), trajectory=_trajectory_arrays(sol),
+        nearest=nearest,
     )
 
 
@@ -223,6 +238,15 @@ def stage_glide(ctx: Context) -> None:
         rows.append([label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, sol.final_time, sol.path_length / units.KM,
                      sol.range / units.KM, sol.peak_heating, sol.peak_elevator / units.DEG, err, sol.iterations,
                      f"{sol.compile_seconds:.0f} + {sol.solve_seconds:.1f}", v])
+        if sol.nearest is not None:  # the tightest limit the continuation reached, where the requested one failed
+            e = sol.nearest
+            trajectories[e.label] = dict(e.trajectory, converged=e.converged)
+            e_err = "-" if e.resim_error is None else f"{100 * e.resim_error:.2g}%"
+            rows.append([e.label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, e.final_time, e.path_length / units.KM,
+                         e.range / units.KM, e.peak_heating, e.peak_elevator / units.DEG, e.resim_error, e.iterations,
+                         f"{e.compile_seconds:.0f} + {e.solve_seconds:.1f}",
+                         f"converged at the tightest limit the continuation reached (re-simulation end error {e_err}): "
+                         f"the requested limit lies beyond the feasible set of this transcription"])
     sec.table(["case", "h0 [km]", "v0 [m/s]", "hf [km]", "vf [m/s]", "t_f [s]", "path length [km]", "range [km]",
                "peak heating [W/m^2]", "peak |elevator| [deg]", "re-sim end error [-]", "iterations", "compile + solve [s]", "verdict"],
               rows, caption="Table 3: boundary values (paper) and the project's optima")
@@ -251,13 +275,17 @@ def stage_glide(ctx: Context) -> None:
             ctx.add_figure(sec, png, "Fig. 12: h, v, gamma, alpha (spline nodes as circles), trim elevator and Eq. 10 heating "
                            "against time for the Table 3 cases; dotted: re-simulation with PCHIP alpha")
         if hc:
-            pair = {k: v for k, v in trajectories.items() if k in (hc, q_label)}
+            edge = sols[q_label].nearest if q_label in sols else None
+            keep = (hc, q_label) + ((edge.label,) if edge is not None else ())
+            pair = {k: v for k, v in trajectories.items() if k in keep}
             if q_label in pair:
                 png = _plot(ctx.path("figures/fig13_glide_heating_constrained.png"), pair,
                             title=f"Fig. 13: {hc} with and without Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2",
                             q_max=c.PAPER_GLIDE_QMAX_W_M2)
                 ctx.add_figure(sec, png, f"Fig. 13: {hc} with the heating limit Q_max = {c.PAPER_GLIDE_QMAX_W_M2:.3g} W/m^2 "
-                               "(red dashed) against the unconstrained optimum")
+                               "(red dashed) against the unconstrained optimum"
+                               + ("; where that limit is not reached, also the converged glide at the tightest limit the "
+                                  "continuation reached (feasibility edge)" if edge is not None else ""))
     ctx.results["glide"] = {k: {"converged": v.converged, "t_f": v.final_time, "range_km": v.range / units.KM,
                                 "path_km": v.path_length / units.KM, "peak_heating": v.peak_heating} for k, v in sols.items()}
     # constrained cases (heating or elevator limit) that do not converge are results the report

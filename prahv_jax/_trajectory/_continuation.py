@@ -41,7 +41,8 @@ def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinemen
 
     Stages are geometric; a failed stage is retried after an extra stage at the geometric mean of
     the last converged value and the failed one (at most `max_refinements` extra stages). Returns
-    the solution at `target` (re-simulated if `verify`); when it fails, its message says how far it got.
+    the solution at `target` (re-simulated if `verify`); when it fails, its message says how far it got
+    and its ``nearest_feasible`` is the last converged stage.
     `upper` is the value the base solution stands for (its peak: the limit does not bind above it).
     """
     schedule = [float(v) for v in np.geomspace(start, target, int(steps))] if start > target else [float(target)]
@@ -60,6 +61,9 @@ def _homotopy(problem, name, start, target, *, upper, steps, base, max_refinemen
     if not sol.converged:
         reached = "no stage" if v_ok is None else f"{describe(v_ok)} (t_f {prev.final_time:.1f} s, path {prev.path_length / 1e3:.1f} km)"
         sol = sol._replace(message=sol.message + f"; the {name} homotopy converged down to {reached}")
+        if v_ok is not None:  # the feasibility edge found: returned beside the failed target
+            nearest = prev._replace(resim=resimulate(prev.transcription, jnp.asarray(prev.z))) if verify else prev
+            sol = sol._replace(nearest_feasible=nearest)
     if verify:
         sol = sol._replace(resim=resimulate(sol.transcription, jnp.asarray(sol.z)))
     return sol

@@ -37,6 +37,9 @@ class GlideSolution(NamedTuple):
         z, lam, mu: primal solution and multipliers (warm start). transcription: the transcription.
         trajectory: dense trajectory dict (see `Transcription.trajectory`).
         resim: the `Resimulation` check, or None.
+        nearest_feasible: when a continuation (`solve_by_continuation`) could not reach the
+            requested limit, the converged solution at the tightest limit it reached (its problem
+            carries that limit), else None.
     """
 
     converged: bool
@@ -58,6 +61,7 @@ class GlideSolution(NamedTuple):
     transcription: Transcription
     trajectory: dict
     resim: Resimulation | None
+    nearest_feasible: "GlideSolution | None" = None
 
 
 def solve_glide(
@@ -262,4 +266,22 @@ def solution_summary(sol: GlideSolution) -> dict:
         "iterations": sol.iterations,
         "compile_seconds": sol.compile_seconds,
         "solve_seconds": sol.solve_seconds,
+        "nearest_feasible": None if sol.nearest_feasible is None else _nearest_summary(sol.nearest_feasible),
+    }
+
+
+def _nearest_summary(sol: GlideSolution) -> dict:
+    """The limits and optimum of a continuation's last converged stage."""
+    p = sol.transcription.problem
+    r = sol.resim
+    return {
+        "q_max_w_m2": None if p.q_max is None else float(p.q_max),
+        "elevator_limit_deg": None if p.elevator_limit is None else float(p.elevator_limit) / units.DEG,
+        "final_time_s": sol.final_time,
+        "path_length_m": sol.path_length,
+        "range_m": sol.range,
+        "peak_heating_w_m2": sol.peak_heating,
+        "peak_elevator_deg": sol.peak_elevator / units.DEG,
+        "resim_altitude_error": None if r is None else r.altitude_error,
+        "resim_speed_error": None if r is None else r.speed_error,
     }
