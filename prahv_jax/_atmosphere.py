@@ -109,6 +109,18 @@ def _state(z: Array, t_m: Array, pressure: Array) -> AtmosphereState:
     )
 
 
+def _elementwise_state(evaluate, altitude) -> AtmosphereState:
+    """``evaluate(z)`` at float altitudes z [m], its derivatives taken at the primal altitudes.
+
+    Float32 stays float32, ints become float. The layer formulas are elementwise in altitude, so
+    `elementwise_derivatives` evaluates dX/dz once per altitude instead of once per tangent
+    direction (what makes the glide's forward-mode Hessians cheap).
+    """
+    z = jnp.asarray(altitude)
+    z = z.astype(jnp.result_type(z.dtype, float))
+    return elementwise_derivatives(lambda _, zz: evaluate(zz))((), z)
+
+
 class US1976(AbstractAtmosphere):
     """US Standard Atmosphere 1976, 0-86 km geometric altitude.
 
@@ -127,9 +139,7 @@ class US1976(AbstractAtmosphere):
         return c.US76_MAX_GEOMETRIC_ALTITUDE_M
 
     def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
-        z = jnp.asarray(altitude)
-        z = z.astype(jnp.result_type(z.dtype, float))  # float32 stays float32, ints become float
-        return elementwise_derivatives(lambda _, zz: self._evaluate(zz))((), z)
+        return _elementwise_state(self._evaluate, altitude)
 
     def _evaluate(self, z: Array) -> AtmosphereState:
         h = geopotential_altitude(z)
@@ -185,9 +195,7 @@ class SmoothUS1976(AbstractAtmosphere):
         return c.US76_MAX_GEOMETRIC_ALTITUDE_M
 
     def __call__(self, altitude: Float[ArrayLike, "*batch"]) -> AtmosphereState:
-        z = jnp.asarray(altitude)
-        z = z.astype(jnp.result_type(z.dtype, float))
-        return elementwise_derivatives(lambda _, zz: self._evaluate(zz))((), z)
+        return _elementwise_state(self._evaluate, altitude)
 
     def _evaluate(self, z: Array) -> AtmosphereState:
         h = geopotential_altitude(z)[..., None]

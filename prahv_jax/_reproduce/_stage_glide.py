@@ -124,8 +124,9 @@ def solve_case(spec: dict) -> CaseResult:
     if sol.nearest_feasible is not None:
         edge = sol.nearest_feasible
         p = edge.transcription.problem
-        limit = (f"Q_max {float(p.q_max):.6g} W/m^2" if spec["q_max"] else "") + (
-            f"|elevator| <= {np.degrees(float(p.elevator_limit)):.5g} deg" if spec["elevator_limit_deg"] and not spec["q_max"] else "")
+        # the limit the continuation lowered last: Q_max when there is one, else the elevator limit
+        limit = (f"Q_max {float(p.q_max):.6g} W/m^2" if spec["q_max"]
+                 else f"|elevator| <= {np.degrees(float(p.elevator_limit)):.5g} deg")
         nearest = _case_result(f"{spec['case']}, {limit} (feasibility edge)", edge, time.perf_counter() - t0)
     return _case_result(spec["label"], sol, time.perf_counter() - t0, nearest=nearest)
 
@@ -140,6 +141,13 @@ def _case_result(label: str, sol, seconds: float, *, nearest=None) -> CaseResult
         resim_error=None if r is None else float(max(r.altitude_error, r.speed_error)), trajectory=_trajectory_arrays(sol),
         nearest=nearest,
     )
+
+
+def _table_row(r: CaseResult, b, verdict: str) -> list:
+    """One row of the Table 3 report table for result r of the case with boundary values b."""
+    return [r.label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, r.final_time, r.path_length / units.KM,
+            r.range / units.KM, r.peak_heating, r.peak_elevator / units.DEG, r.resim_error, r.iterations,
+            f"{r.compile_seconds:.0f} + {r.solve_seconds:.1f}", verdict]
 
 
 def _run_cases(ctx: Context, specs: list[dict], workers: int):
@@ -235,18 +243,13 @@ def stage_glide(ctx: Context) -> None:
             f"re-simulation misses the boundary values by {100 * err:.2g}% (> 0.1%" + (": coarse quick settings)" if s.quick else ")"))
         if q_max:
             v += "; peak heating within Q_max" if sol.peak_heating <= q_max * (1 + 1e-6) else "; peak heating ABOVE Q_max"
-        rows.append([label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, sol.final_time, sol.path_length / units.KM,
-                     sol.range / units.KM, sol.peak_heating, sol.peak_elevator / units.DEG, err, sol.iterations,
-                     f"{sol.compile_seconds:.0f} + {sol.solve_seconds:.1f}", v])
+        rows.append(_table_row(sol, b, v))
         if sol.nearest is not None:  # the tightest limit the continuation reached, where the requested one failed
             e = sol.nearest
             trajectories[e.label] = dict(e.trajectory, converged=e.converged)
             e_err = "-" if e.resim_error is None else f"{100 * e.resim_error:.2g}%"
-            rows.append([e.label, b.h0 / units.KM, b.v0, b.hf / units.KM, b.vf, e.final_time, e.path_length / units.KM,
-                         e.range / units.KM, e.peak_heating, e.peak_elevator / units.DEG, e.resim_error, e.iterations,
-                         f"{e.compile_seconds:.0f} + {e.solve_seconds:.1f}",
-                         f"converged at the tightest limit the continuation reached (re-simulation end error {e_err}): "
-                         f"the requested limit lies beyond the feasible set of this transcription"])
+            rows.append(_table_row(e, b, f"converged at the tightest limit the continuation reached (re-simulation end "
+                                         f"error {e_err}): the requested limit lies beyond the feasible set of this transcription"))
     sec.table(["case", "h0 [km]", "v0 [m/s]", "hf [km]", "vf [m/s]", "t_f [s]", "path length [km]", "range [km]",
                "peak heating [W/m^2]", "peak |elevator| [deg]", "re-sim end error [-]", "iterations", "compile + solve [s]", "verdict"],
               rows, caption="Table 3: boundary values (paper) and the project's optima")

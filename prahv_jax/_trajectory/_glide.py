@@ -119,10 +119,9 @@ def solve_glide(
     if infeasible is not None:  # no solve can help: report at once (exit 1 in the CLI)
         return _unsolved(tr, z0, f"not converged: infeasible: {infeasible}")
 
-    # the arrays of the transcription (aero coefficients, Q_max) are inputs of the compiled solver,
-    # not constants, so the persistent cache serves e.g. a homotopy in Q_max with one compile
-    # the boundary values are inputs too (and the case name left out), so every case with these
-    # sizes and constraints shares one program
+    # the arrays of the transcription (aero coefficients, Q_max, elevator limit, boundary values)
+    # are inputs of the compiled solver, not constants, and the case name is left out: every case
+    # and every homotopy stage with these sizes and constraints shares one program
     dyn, static = eqx.partition(tr.with_array_boundary(), eqx.is_array)
 
     def run(dyn, z0, lam0, mu0):

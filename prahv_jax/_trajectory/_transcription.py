@@ -313,6 +313,31 @@ class Transcription(eqx.Module):
             cols += [(d - p.elevator_limit) / ALPHA_SCALE, (-p.elevator_limit - d) / ALPHA_SCALE]
         return jnp.stack(cols, axis=-1)
 
+    def _taus(self, include_start: bool) -> np.ndarray:
+        """Normalised times of the fixed steps in a segment (the dense constraint grid), optionally with 0."""
+        return np.arange(0 if include_start else 1, self.n_steps + 1) / self.n_steps
+
+    def _fixed_steps(self, field, y0, *, include_start: bool, adjoint):
+        """``diffrax.diffeqsolve`` of ``field`` over one normalised segment with the fixed Tsit5 steps.
+
+        Every integration of the transcription (values, the trajectory and the sensitivity system of
+        `segment_taylor`) goes through here, so they all take the same steps; the states are saved
+        at `_taus(include_start)`.
+        """
+        return diffrax.diffeqsolve(
+            diffrax.ODETerm(field),
+            diffrax.Tsit5(),
+            t0=0.0,
+            t1=1.0,
+            dt0=1.0 / self.n_steps,
+            y0=y0,
+            stepsize_controller=diffrax.ConstantStepSize(),
+            saveat=_step_saveat(include_start),
+            max_steps=self.n_steps,
+            adjoint=adjoint,
+            throw=False,
+        ).ys
+
     def _solve_segment(self, w, *, include_start, adjoint):
         c_ = self.intervals_per_segment
         x0 = w[:3] * jnp.array([H_SCALE, V_SCALE, 1.0])
@@ -325,26 +350,12 @@ class Transcription(eqx.Module):
             return scale * self.rates(y, alpha)
 
         y0 = jnp.concatenate([x0, jnp.zeros(2, x0.dtype)])
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(field),
-            diffrax.Tsit5(),
-            t0=0.0,
-            t1=1.0,
-            dt0=1.0 / self.n_steps,
-            y0=y0,
-            stepsize_controller=diffrax.ConstantStepSize(),
-            saveat=_step_saveat(include_start),
-            max_steps=self.n_steps,
-            adjoint=adjoint,
-            throw=False,
-        )
-        return sol.ys
+        return self._fixed_steps(field, y0, include_start=include_start, adjoint=adjoint)
 
     def segment(self, w: Float[Array, " n_local"]) -> Float[Array, " n_out"]:
         """Outputs of one segment: scaled end state (5) then dense path constraints, flattened."""
-        ts = np.arange(1, self.n_steps + 1) / self.n_steps
         ys = self._solve_segment(w, include_start=False, adjoint=diffrax.ForwardMode())
-        return self._outputs(w, ys, ts)
+        return self._outputs(w, ys, self._taus(False))
 
     def _outputs(self, w, ys, ts):
         """Segment outputs from its saved states ys (n_steps, 5) at the step points ts."""
@@ -397,21 +408,9 @@ class Transcription(eqx.Module):
         y0 = jnp.concatenate([w[:, :3] * scale_x, jnp.zeros((n_seg, 2), w.dtype)], axis=1)
         y1_0 = jnp.zeros((n_seg, 5, nl), w.dtype).at[:, jnp.arange(3), jnp.arange(3)].set(scale_x)
         y2_0 = jnp.zeros((n_seg, 5, nl, nl), w.dtype)
-        ts = np.arange(1, self.n_steps + 1) / self.n_steps
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(field),
-            diffrax.Tsit5(),
-            t0=0.0,
-            t1=1.0,
-            dt0=1.0 / self.n_steps,
-            y0=(y0, y1_0, y2_0),
-            stepsize_controller=diffrax.ConstantStepSize(),
-            saveat=_step_saveat(False),
-            max_steps=self.n_steps,
-            adjoint=diffrax.ForwardMode(),
-            throw=False,
-        )
-        ys, y1s, y2s = (jnp.moveaxis(a, 0, 1) for a in sol.ys)  # (seg, step, ...)
+        ts = self._taus(False)
+        states = self._fixed_steps(field, (y0, y1_0, y2_0), include_start=False, adjoint=diffrax.ForwardMode())
+        ys, y1s, y2s = (jnp.moveaxis(a, 0, 1) for a in states)  # (seg, step, ...)
         ns = self.n_steps
 
         def seg_out(ysk, y1sk, y2sk, wk):
@@ -556,7 +555,7 @@ class Transcription(eqx.Module):
         tf = tf_s * T_SCALE
         a = jnp.asarray(self.local_maps())
         w = jnp.einsum("kln,n->kl", a, z)
-        ts = np.arange(0, self.n_steps + 1) / self.n_steps
+        ts = self._taus(True)
         ys = jax.vmap(lambda wk: self._solve_segment(wk, include_start=True, adjoint=diffrax.RecursiveCheckpointAdjoint()))(w)
         alpha = jax.vmap(lambda wk: spline_eval(*self._spline(wk), ts * c_))(w) * ALPHA_SCALE
         seg_t = (jnp.arange(self.n_segments)[:, None] + ts[None, :]) * tf / self.n_segments

@@ -82,7 +82,8 @@ def _pchip_at(breaks, coef, tt):
 
 @eqx.filter_jit
 def _integrate(tr, breaks, coef, tf, y0, ts_out, t_dense, *, rtol: float, atol: float):
-    """Adaptive Dopri8 run of the dynamics under the PCHIP control (compiled once per structure)."""
+    """Adaptive Dopri8 run of the dynamics under the PCHIP control (compiled once per structure:
+    pass the transcription `with_array_boundary`)."""
     scale = jnp.array([1e4, 1e3, 1.0, 1e6, 1e6])
 
     def field(tt, y, args):
@@ -106,16 +107,24 @@ def _integrate(tr, breaks, coef, tf, y0, ts_out, t_dense, *, rtol: float, atol: 
     return out, dense, jax.vmap(lambda tt: _pchip_at(breaks, coef, tt))(ts_out)
 
 
-@eqx.filter_jit
 def trajectory_of(transcription, z):
-    """`Transcription.trajectory` compiled once per transcription structure (sizes, static options)."""
-    return transcription.trajectory(z)
+    """`Transcription.trajectory` compiled once per transcription structure (sizes, constraints; any case)."""
+    return _trajectory(transcription.with_array_boundary(), z)
+
+
+def evaluate_of(transcription, z):
+    """`Transcription.evaluate` compiled once per transcription structure (any case)."""
+    return _evaluate(transcription.with_array_boundary(), z)
 
 
 @eqx.filter_jit
-def evaluate_of(transcription, z):
-    """`Transcription.evaluate` compiled once per transcription structure."""
-    return transcription.evaluate(z)
+def _trajectory(tr, z):
+    return tr.trajectory(z)
+
+
+@eqx.filter_jit
+def _evaluate(tr, z):
+    return tr.evaluate(z)
 
 
 def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, atol: float = 1e-10, n_out: int = 401,
@@ -137,8 +146,7 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
         >>> # r = resimulate(tr, solution.z); r.altitude_error < 1e-3
     """
     tr = transcription
-    run = tr.with_array_boundary()  # one compilation for every case of this structure
-    traj = trajectory if trajectory is not None else trajectory_of(run, z)
+    traj = trajectory if trajectory is not None else trajectory_of(tr, z)
     t = np.asarray(traj["time"]).ravel()
     a = np.asarray(traj["alpha"]).ravel()
     keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, t[-1])])
@@ -148,13 +156,14 @@ def resimulate(transcription, z: Float[Array, " n"], *, rtol: float = 1e-10, ato
     y0 = jnp.array([traj["altitude"][0, 0], traj["speed"][0, 0], traj["flight_path_angle"][0, 0], 0.0, 0.0])
     ts_out = jnp.linspace(0.0, tf, n_out)
     out, dense, alpha_out = (
-        np.asarray(x) for x in _integrate(run, breaks, coef, jnp.asarray(tf), y0, ts_out, jnp.asarray(t_u), rtol=rtol, atol=atol)
+        np.asarray(x)
+        for x in _integrate(tr.with_array_boundary(), breaks, coef, jnp.asarray(tf), y0, ts_out, jnp.asarray(t_u), rtol=rtol, atol=atol)
     )
     b = tr.problem.boundary
     hf, vf = out[-1, 0], out[-1, 1]
     a_f = float(tr.problem.vehicle.atmosphere(hf).speed_of_sound)
     dev = np.abs(dense[:, :3] - np.stack([np.asarray(traj[k]).ravel()[keep] for k in ("altitude", "speed", "flight_path_angle")], -1)).max(0)
-    _, c, _ = evaluate_of(run, z)
+    _, c, _ = evaluate_of(tr, z)
     cont = np.abs(np.asarray(c)[: 3 * tr.n_segments].reshape(-1, 3)).max(0) * np.array([1e4, 1e3, 1.0])
     return Resimulation(
         time=np.asarray(ts_out),
