@@ -104,6 +104,74 @@ def monomial_to_fit_dtype(coef_monomial: np.ndarray, dtype) -> np.ndarray:
     return coef_monomial @ np.linalg.inv(_matrices(coef_monomial.shape[-1] - 1, FIT_NODES)[3]).T
 
 
+def interpolate_stored_rows(rows, log_mach_minus_one, mach, *, n_coef: int):
+    """Rows of a table stored at Mach numbers uniform in log(M - 1), interpolated per condition
+    by a cubic Lagrange polynomial in log(M - 1) (the end rows outside the grid) [-].
+
+    The first `n_coef` columns are monomial fit coefficients (converted to the form `fit_evaluate`
+    uses for the dtype of `mach`, `monomial_to_fit_dtype`); the others are interpolated as stored.
+
+    Args:
+        rows: the stored rows (host), shape (n, columns).
+        log_mach_minus_one: (first, last, count) of the grid of log(M - 1).
+        mach: free-stream Mach number [-] (evaluated at 1.001 or above).
+        n_coef: number of leading coefficient columns.
+
+    Returns:
+        The interpolated rows, shape (*batch, columns) [-].
+    """
+    m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0 + 1e-3)
+    lo, hi, n = log_mach_minus_one
+    h = (hi - lo) / (n - 1)
+    t = (jnp.clip(jnp.log(m - 1.0), lo, hi) - lo) / h
+    i = jnp.clip(jnp.floor(t).astype(jnp.int32) - 1, 0, n - 4)
+    u = t - (i + 1).astype(t.dtype)  # position in the middle interval of the 4-point stencil
+    weights = jnp.stack([-u * (u - 1.0) * (u - 2.0) / 6.0, (u + 1.0) * (u - 1.0) * (u - 2.0) / 2.0,
+                         -(u + 1.0) * u * (u - 2.0) / 2.0, (u + 1.0) * u * (u - 1.0) / 6.0], axis=-1)
+    rows = np.asarray(rows)
+    rows = np.concatenate([monomial_to_fit_dtype(rows[:, :n_coef], m.dtype), rows[:, n_coef:]], axis=1)
+    table = jnp.asarray(rows, m.dtype)
+    stencil = table[i[..., None] + jnp.arange(4)]  # (*batch, 4, columns)
+    return jnp.einsum("...k,...kj->...j", weights, stencil)
+
+
+def root_monomials(coef_monomial: np.ndarray) -> np.ndarray:
+    """Monomial coefficients in w [-] of the polynomial F(v = 2 w - 1) given in monomials of v (host, float64).
+
+    Evaluating F by Horner's rule in w directly (`fit_evaluate_root`) saves the two operations of
+    v = 2 w - 1 per panel; in float64 the larger coefficients (~5e5 for degree 8 on w in [0, 1])
+    leave ~1e-10 of rounding. Float32 keeps the Chebyshev form (`monomial_to_fit_dtype`).
+
+    Args:
+        coef_monomial: monomial coefficients in v, shape (..., degree + 1).
+    """
+    coef_monomial = np.asarray(coef_monomial, float)
+    degree = coef_monomial.shape[-1] - 1
+    v_to_w = np.zeros((degree + 1, degree + 1))  # row k: v^k = (2 w - 1)^k in monomials of w
+    for k in range(degree + 1):
+        v_to_w[k] = np.pad(np.polynomial.polynomial.polypow([-1.0, 2.0], k), (0, degree - k))
+    return coef_monomial @ v_to_w
+
+
+def fit_evaluate_root(s, coef, w):
+    """s F [-] with F evaluated at the fit's square root w [-] (`fit_root_argument`): by Horner's rule in
+    w for float64 coefficients (`root_monomials`), as `fit_evaluate` (Clenshaw in v = 2 w - 1) for
+    float32 ones (Chebyshev, `monomial_to_fit_dtype`).
+
+    Args:
+        s: the factor s [-] (the sine of the panel angle).
+        coef: coefficients per condition [-], shape (*batch, degree + 1).
+        w: the square root [-].
+    """
+    if not _monomial(coef.dtype):
+        return fit_evaluate(s, None, None, coef, w=w)
+    degree = coef.shape[-1] - 1
+    f = coef[..., degree]
+    for k in range(degree - 1, -1, -1):
+        f = f * w + coef[..., k]
+    return s * f
+
+
 def fit_root_argument(s, s_end, inv_span):
     """(s_end - s) / (s_end - s_start) [-], kept >= 1e-30: the argument of the one square root a
     fitted method takes per panel (its w^2; `fit_evaluate`).
@@ -113,7 +181,8 @@ def fit_root_argument(s, s_end, inv_span):
         s_end: end of the fitted interval per condition [-].
         inv_span: 1 / (s_end - s_start) per condition [1].
     """
-    return jnp.maximum((s_end - s) * inv_span, 1e-30)  # max: the derivative stays finite at s_end
+    x = (s_end - s) * inv_span
+    return jnp.where(x > 1e-30, x, 1e-30)  # the derivative stays finite at s_end (a select: cheaper than jnp.maximum)
 
 
 def fit_evaluate(s, s_end, inv_span, coef, *, w=None):
