@@ -14,22 +14,20 @@ taken from pygasflow (the test oracle) because it must be pure JAX, vectorised a
 the derivative flows through the unrolled Halley steps, which at convergence equals the implicit
 derivative dM2/dnu = 1 / nu'(M2).
 
-`PrandtlMeyer` never runs the inverse at run time. The expansion is a function of one variable,
-nu2 = nu(M) + delta, through the sound-speed ratio g = a2/a1 = sqrt((1 + (g-1)/2 M^2) / (1 + (g-1)/2 M2^2)):
-p2/p1 = g^(2g/(g-1)) (g^7 for gamma = 1.4). Unlike Cp, g is analytic through the vacuum point: near
-nu_max, a/a0 is an odd analytic function of nu_max - nu (nu_max - nu = k arctan(k y) - arctan(y),
-y ~ a/a0), so its continuation beyond nu_max is the mirror image a/a0(nu_max + x) = -a/a0(nu_max - x),
-and g clamped at 0 gives the vacuum exactly. Per condition g(delta) is then one smooth function
-over the whole lee, sin(delta) in [0, 1], with no per-condition interval (the vacuum needs no
-switch); it is fitted as g = 1 + s F(2 w - 1), w = sqrt(1 - s), s = sin(delta) (the square root
-carries the arcsin branch point at delta = 90 deg), F of degree 8. Because the interval is fixed, the
-coefficients are smooth in the Mach number: they are stored at 97 Mach numbers
+`PrandtlMeyer` never runs the inverse at run time. Per condition, Cp(s) of the expansion through
+the angle delta (s = sin(delta)) is smooth on [0, s_end], s_end the sine of the turning angle to
+vacuum (or 1 when the vacuum lies beyond 90 deg); near the vacuum Cp + 2/(g M^2) ~ (nu_max - nu)^7,
+an analytic function of w = sqrt(1 - s / s_end), so Cp = s F(2 w - 1) (`_pressure_fit`) with F of
+degree 10 holds 6e-6 at Mach 2-30. The rows (coefficients and s_end) are stored at 193 Mach numbers
 (`_prandtl_meyer_fit_table`, generated offline by `prandtl_meyer_fit_rows` with the exact inverse
-above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`).
-Per panel the expansion then costs one square root (shared with the windward model), a Horner sum
-of degree 8, a clamp and four products (g^7): within 6e-6 of the exact expansion at Mach 2-30
-(tests/test_exact_gas_dynamics.py; 1.1e-4 at Mach 1.5, where the sonic point on the compression
-side, delta = -nu(M), comes close).
+above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`);
+s_end(M) joins 1 with zero slope at nu(M) = nu_max - 90 deg (Mach 2.55), which the denser grid
+(half the cone's spacing) resolves. Per panel the expansion then costs one fused multiply-add for
+w^2, one square root (shared with the windward model), a Horner sum of degree 10 in w
+(`_pressure_fit.root_monomials`) and one product, and two selects (vacuum, windward side).
+Measured alternative: fitting the sound-speed ratio a2/a1 over the whole lee (analytic through the
+vacuum, continued as its mirror image) needs only degree 8, but p2/p1 = (a2/a1)^7 and the clamp
+cost five more operations per panel than the two degrees saved.
 """
 
 from __future__ import annotations
@@ -46,17 +44,15 @@ from ._pressure_fit import (
     fit_coefficients,
     fit_evaluate_root,
     fit_node_sines,
-    fit_root_argument,
     interpolate_stored_rows,
     root_monomials,
 )
 
 _HALL = (1.3604, 0.0962, -0.5127, -0.6722, -0.3278)  # A, B, C, D, E of Hall (1975), g = 1.4
 _NU_MARGIN = 1e-9  # [rad] the inverse is evaluated below nu_max - _NU_MARGIN
-_FIT_DEGREE, _FIT_NODES = 8, 24  # fit of g over the whole lee (stored rows; least squares on 24 nodes)
-PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE: tuple[float, float, int] = (math.log(0.15), math.log(59.0), 97)
+_FIT_DEGREE, _FIT_NODES = 10, 24  # stored fit of Cp / s (least squares on 24 nodes)
+PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE: tuple[float, float, int] = (math.log(0.15), math.log(59.0), 193)
 """Grid of the stored expansion fit: (first, last, count) of log(M - 1), uniform (Mach 1.15 to 60)."""
-_PRESSURE_EXPONENT = round(2.0 * c.GAMMA_AIR / (c.GAMMA_AIR - 1.0))  # p2/p1 = (a2/a1)^7 for the stored gamma = 1.4
 
 
 def _power(x, e: float):
@@ -142,14 +138,13 @@ def mach_from_prandtl_meyer(nu: Float[ArrayLike, "*batch"], *, gamma: float = c.
     return _mach_from_nu(nu, k, 0.5 * (gamma - 1.0), numax, steps=2)
 
 
-def expansion_sound_speed_ratio(mach, turn, *, gamma: float = c.GAMMA_AIR):
-    """g = a2/a1 [-] after an isentropic expansion of the free stream at `mach` through `turn` [rad],
-    continued analytically beyond the vacuum (negative there: the mirror image of a/a0 about nu_max,
-    see the module docstring), so p2/p1 = max(g, 0)^(2 gamma/(gamma-1)). Exact inverse (two Halley steps).
+def expansion_pressure_coefficient(mach, turn, *, gamma: float = c.GAMMA_AIR):
+    """Exact Cp [-] of the isentropic expansion of the free stream at `mach` through `turn` [rad]
+    (two Halley steps of the inverse; the vacuum value -2/(g M^2) where nu(M) + turn >= nu_max).
 
     Args:
         mach: free-stream Mach number [-] (>= 1).
-        turn: expansion angle [rad], 0 to pi/2.
+        turn: expansion angle [rad] (>= 0).
         gamma: ratio of specific heats [-].
     """
     k = math.sqrt((gamma + 1.0) / (gamma - 1.0))
@@ -157,31 +152,43 @@ def expansion_sound_speed_ratio(mach, turn, *, gamma: float = c.GAMMA_AIR):
     numax = prandtl_meyer_max(gamma=gamma)
     m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0)
     nu2 = prandtl_meyer_angle(m, gamma=gamma) + turn
-    beyond = nu2 > numax
-    z = _inverse_z(jnp.clip(jnp.where(beyond, 2.0 * numax - nu2, nu2), 1e-12, numax - _NU_MARGIN), k, hm, numax)  # 1 / M2
-    t2 = z / jnp.sqrt(z * z + hm)  # a2/a0 = 1 / sqrt(1 + hm M2^2)
-    t1 = 1.0 / jnp.sqrt(1.0 + hm * m * m)
-    return jnp.where(beyond, -t2, t2) / t1
+    z2 = _inverse_z(jnp.clip(nu2, 1e-12, numax - _NU_MARGIN), k, hm, numax) ** 2  # 1 / M2^2
+    # (1 + hm M^2) / (1 + hm M2^2) = (1 + hm M^2) z2 / (z2 + hm)
+    ratio = _power((1.0 + hm * m * m) * z2 / (z2 + hm), gamma / (gamma - 1.0))
+    q = 2.0 / (gamma * m * m)
+    return jnp.where(nu2 < numax - _NU_MARGIN, q * (ratio - 1.0), -q)
+
+
+def prandtl_meyer_vacuum_sine(mach, *, gamma: float = c.GAMMA_AIR):
+    """s_end [-]: the sine of the turning angle to vacuum, or 1 when it exceeds 90 deg.
+
+    Args:
+        mach: free-stream Mach number [-].
+        gamma: ratio of specific heats [-].
+    """
+    room = prandtl_meyer_max(gamma=gamma) - prandtl_meyer_angle(jnp.maximum(jnp.asarray(mach, float), 1.0), gamma=gamma)
+    return jnp.where(room < 0.5 * math.pi, jnp.sin(jnp.minimum(room, 0.5 * math.pi)), 1.0)
 
 
 def prandtl_meyer_fit_rows(machs, *, gamma: float = c.GAMMA_AIR):
     """Rows of the stored expansion fit at Mach numbers `machs`: the `_pressure_fit` monomial
-    coefficients of F, g = 1 + s F(2 sqrt(1 - s) - 1) over s = sin(delta) in [0, 1] [-], from the
-    exact expansion (`expansion_sound_speed_ratio`) at 24 nodes. The generator of
-    `_prandtl_meyer_fit_table` (scripts/gen_prandtl_meyer_fit_table.py).
+    coefficients of Cp = s F(2 sqrt(1 - s / s_end) - 1) on s = sin(delta) in [0, s_end], and s_end
+    (`prandtl_meyer_vacuum_sine`) [-], from the exact expansion (`expansion_pressure_coefficient`)
+    at 24 nodes. The generator of `_prandtl_meyer_fit_table` (scripts/gen_prandtl_meyer_fit_table.py).
 
     Args:
         machs: Mach numbers [-] (> 1), shape (n,).
         gamma: ratio of specific heats [-].
 
     Returns:
-        Array (n, 9) [-].
+        Array (n, 12) [-].
     """
     machs = jnp.asarray(machs, float)
-    s_nodes = fit_node_sines(jnp.ones_like(machs), nodes=_FIT_NODES)
+    s_end = prandtl_meyer_vacuum_sine(machs, gamma=gamma)
+    s_nodes = fit_node_sines(s_end, nodes=_FIT_NODES)
     turn = jnp.arctan(s_nodes / jnp.sqrt((1.0 - s_nodes) * (1.0 + s_nodes)))  # arcsin (s_nodes < 1)
-    g = expansion_sound_speed_ratio(machs[:, None], turn, gamma=gamma)
-    return fit_coefficients(g - 1.0, s_nodes, degree=_FIT_DEGREE)
+    cp = expansion_pressure_coefficient(machs[:, None], turn, gamma=gamma)
+    return jnp.concatenate([fit_coefficients(cp, s_nodes, degree=_FIT_DEGREE), s_end[:, None]], axis=-1)
 
 
 def prandtl_meyer_fit_machs() -> np.ndarray:
@@ -193,15 +200,13 @@ def prandtl_meyer_fit_machs() -> np.ndarray:
 class PrandtlMeyer(AbstractPressureModel):
     """Prandtl-Meyer expansion from the free stream for leeward panels (sin(delta) < 0); final.
 
-    Cp = 2/(g M^2) (max(g2, 0)^7 - 1) with g2 = a2/a1 the stored fit of the module docstring, 0 on
-    windward panels. Per panel: one square root (shared with the windward model in
-    `ComponentPressureModel`), a Horner sum of degree 8 in that root (`_pressure_fit.root_monomials`),
-    a clamp that gives the vacuum Cp = -2/(g M^2) exactly, and four products: with r = (2/(g M^2))^(1/7)
-    folded into the coefficients, Cp = max(r g2, 0)^7 - r^7. Within 6e-6 of the exact expansion at
-    Mach 2-30 (tests/test_exact_gas_dynamics.py). Values and gradients are finite everywhere,
-    including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
+    Cp of the isentropic expansion through -delta (vacuum Cp = -2/(g M^2) beyond nu_max) from the
+    stored fit of the module docstring, 0 on windward panels (combine with a windward model through
+    `ComponentPressureModel`, which shares the one square root). Within 6.5e-6 of the exact
+    expansion at Mach 2-30 (tests/test_exact_gas_dynamics.py). Values and gradients are finite
+    everywhere, including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
 
-    The per-condition term is (-r F coefficients, r, 2/(g M^2)) [-].
+    The per-condition term is (-F coefficients, 1 / s_end, 2/(g M^2)) [-].
 
     Example:
         >>> round(float(PrandtlMeyer()(-math.sin(math.radians(10.0)), 2.0)), 5)
@@ -209,33 +214,37 @@ class PrandtlMeyer(AbstractPressureModel):
     """
 
     def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
-        """(-r F coefficients, r, 2/(g M^2)) [-] per condition (stored rows interpolated in log(M - 1))."""
+        """(-F coefficients, 1 / s_end, 2/(g M^2)) [-] per condition (stored rows interpolated in log(M - 1))."""
         if gamma != c.GAMMA_AIR:
             raise ValueError("the stored Prandtl-Meyer fit is for gamma = 1.4 (regenerate it for another gamma)")
         from ._prandtl_meyer_fit_table import LOG_MACH_MINUS_ONE, ROWS  # lazy: generated by scripts/gen_prandtl_meyer_fit_table.py
 
         m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0)
-        if jnp.dtype(m.dtype) == jnp.float64:  # Horner in the root (`fit_evaluate_root`)
-            coef = interpolate_stored_rows(root_monomials(np.asarray(ROWS)), LOG_MACH_MINUS_ONE, m, n_coef=0)
+        rows, n_coef = np.asarray(ROWS), len(ROWS[0]) - 1
+        if jnp.dtype(m.dtype) == jnp.float64:  # Horner in the root w (`fit_evaluate_root`)
+            rows = np.concatenate([root_monomials(rows[:, :n_coef]), rows[:, n_coef:]], axis=1)
+            row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=0)
         else:  # Chebyshev in v = 2 w - 1
-            coef = interpolate_stored_rows(ROWS, LOG_MACH_MINUS_ONE, m, n_coef=len(ROWS[0]))
-        q = 2.0 / (gamma * m * m)
-        r = q ** (1.0 / _PRESSURE_EXPONENT)
-        # negated: the panel's s = sin(delta) < 0 is minus the expansion sine, so r g2 = r + s (-r F)
-        return (-r[..., None] * coef, r, q)
+            row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=n_coef)
+        # negated: the panel's s = sin(delta) < 0 is minus the expansion sine, so Cp = s (-F)
+        return (-row[..., :n_coef], 1.0 / row[..., n_coef], 2.0 / (gamma * m * m))
 
     def cp_from_term(self, sin_delta, term):
         """Cp [-] from sin(delta) [-] (expansion where negative) and the per-condition term."""
         return self.cp_from_root(sin_delta, term, jnp.sqrt(self.root_argument(sin_delta, term)))
 
     def root_argument(self, sin_delta, term):
-        """w^2 = 1 - sin(expansion angle) = 1 + sin(delta) [-], kept >= 1e-30 (`fit_root_argument`)."""
-        return fit_root_argument(-jnp.asarray(sin_delta), 1.0, 1.0)
+        """w^2 = 1 - sin(expansion angle) / s_end [-], kept >= 1e-30 (0 at the vacuum, clamped beyond).
+
+        Written as 1 + sin(delta) / s_end (one fused multiply-add) and a select rather than through
+        `fit_root_argument`: every operation of the lee costs about 1.5 % of the paper kernel.
+        """
+        x = 1.0 + jnp.asarray(sin_delta) * term[1]
+        return jnp.where(x > 1e-30, x, 1e-30)
 
     def cp_from_root(self, sin_delta, term, root):
         """Cp [-] given root = sqrt(`root_argument`) [-]."""
-        coef, r, q = term
+        coef, inv_end, q = term
         s = jnp.asarray(sin_delta)
-        g = r + fit_evaluate_root(s, coef, root)  # r a2/a1, negative beyond the vacuum
-        g = jnp.where(g > 0.0, g, 0.0)  # a select: cheaper than jnp.maximum (which propagates NaN)
-        return jnp.where(s < 0.0, _power(g, _PRESSURE_EXPONENT) - q, 0.0)
+        expanding = 1.0 + s * inv_end > 0.0  # short of the vacuum (the same w^2 as `root_argument`)
+        return jnp.where(s < 0.0, jnp.where(expanding, fit_evaluate_root(s, coef, root), -q), 0.0)
