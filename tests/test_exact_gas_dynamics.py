@@ -8,7 +8,7 @@ Judged (issue 17): tangent-wedge vs the exact oblique shock to 0.1%, Prandtl-Mey
 tangent-cone vs Taylor-Maccoll to 0.5%, Mach 2-20. The panel methods evaluate a per-condition
 polynomial fit of the exact relations (`_aero._pressure_fit`), so their tolerances follow the fit's
 accuracy: the wedge 1e-5 (measured 3.9e-6; 1.0e-5 before the fit was divided by the hypersonic
-small-disturbance factor), Prandtl-Meyer 1e-5 (measured 1.5e-6 at Mach 2); the cone fit is stored offline at 97 Mach numbers and interpolated, held to the 0.5% from 1 deg
+small-disturbance factor), Prandtl-Meyer 1e-5 (stored at 193 Mach numbers and interpolated: measured 6.5e-6, Mach 10); the cone fit is stored offline at 97 Mach numbers and interpolated, held to the 0.5% from 1 deg
 to 0.5 deg below the largest attached cone (measured 0.29% at Mach 20 and 1.2 deg, where Cp has the
 slender-cone log behaviour the polynomial resolves slowly) and to 1e-3 above 5 deg (measured 6.4e-4).
 """

@@ -22,8 +22,8 @@ Accuracy of the fit (measured against the closed forms, tests/test_exact_gas_dyn
 oblique shock a plain fit of Cp / s needs degree 20 for 1e-5 at Mach 20 (2.4e-4 at Mach 30: the
 hypersonic shock layer bends Cp(s) over a scale 1/M near s = 0), so `TangentWedge` fits
 Cp / (s H(s)) with H the hypersonic small-disturbance factor, which carries that bend: degree 12,
-3.7e-6 at Mach 1.5-30; 1.5e-6 for the Prandtl-Meyer expansion at Mach 2-30 with degree 12 at 13
-nodes (the error grows towards Mach 1, where Cp ~ s^(2/3): 1e-4 at Mach 1.5).
+3.7e-6 at Mach 1.5-30; 6.5e-6 for the Prandtl-Meyer expansion at Mach 2-30 with degree 10
+(stored, `_prandtl_meyer`; the error grows towards Mach 1, where Cp ~ s^(2/3): 5e-5 at Mach 1.5).
 In float64 F is evaluated in monomials by Horner's rule; in float32 (whose monomial coefficients
 would cancel) as a Chebyshev series by Clenshaw's recurrence.
 
