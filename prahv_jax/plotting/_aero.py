@@ -22,7 +22,9 @@ def plot_cp_surface(
     positive alpha) and from the port side (x-z plane). Faces are drawn back to front, so each
     view shows the visible surface. The colour scale runs from 0 (leeward, shadowed) to the
     area-weighted 99th percentile of Cp, so the small stagnation region does not wash out the rest; higher
-    values saturate (arrow on the colour bar). Faces without panel pressure (base) are grey.
+    values saturate (arrow on the colour bar). With a leeward expansion method (negative Cp) the scale
+    is diverging: blue below 0 down to the area-weighted 1st percentile, red above. Faces without
+    panel pressure (base) are grey.
 
     Args:
         triangles: (tri, 3, 3) vertex coordinates [m] at the plotted elevator.
@@ -50,14 +52,17 @@ def plot_cp_surface(
     finite = np.isfinite(cp)
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area = 0.5 * np.linalg.norm(normal, axis=1)
-    vmax = 1.0
-    if finite.any():  # area-weighted 99th percentile of Cp
+    vmin, vmax = 0.0, 1.0
+    if finite.any():  # area-weighted 1st and 99th percentiles of Cp
         order = np.argsort(cp[finite])
         cum = np.cumsum(area[finite][order])
         vmax = float(cp[finite][order][np.searchsorted(cum, 0.99 * cum[-1])])
+        vmin = min(0.0, float(cp[finite][order][np.searchsorted(cum, 0.01 * cum[-1])]))
     vmax = max(vmax, 1e-6)
-    norm = colors.Normalize(vmin=0.0, vmax=vmax)
-    cmap = matplotlib.colormaps["magma_r"]
+    if vmin < 0.0:  # a leeward expansion method: diverging scale about Cp = 0
+        norm, cmap, extend = colors.TwoSlopeNorm(vmin=vmin, vcenter=0.0, vmax=vmax), matplotlib.colormaps["RdBu_r"], "both"
+    else:
+        norm, cmap, extend = colors.Normalize(vmin=0.0, vmax=vmax), matplotlib.colormaps["magma_r"], "max"
     face = np.where(finite[:, None], cmap(norm(np.where(finite, cp, 0.0))), np.array([0.55, 0.6, 0.7, 1.0]))
     lo, hi = tri.reshape(-1, 3).min(0), tri.reshape(-1, 3).max(0)
     span = float(np.max(hi - lo))
@@ -81,9 +86,9 @@ def plot_cp_surface(
         ax.set_xlabel("x [m] (aft)")
         ax.set_ylabel(ylabel if depth_axis != 2 else "-y [m]")
         ax.set_title(label, fontsize=10)
-    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, label="Cp [-]", extend="max", shrink=0.9)
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=axes, label="Cp [-]", extend=extend, shrink=0.9)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10 if len(title) > 90 else 12)  # long method lists fit the width
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
