@@ -23,7 +23,7 @@ is one batched call (`solve_ocp_batch`: one compilation, vmapped interior point)
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -41,7 +41,7 @@ from ._ocp import OCPGuess, OptimalControlProblem, Variable
 from ._problem import GlideProblem
 from ._scaling import ALPHA_SCALE, DIST_SCALE, H_SCALE, T_F_BOUNDS, T_SCALE, V_SCALE
 from ._compile_cache import ProgramCache
-from ._ocp_solve import OCPSolution, solve_ocp, solve_ocp_batch
+from ._ocp_solve import OCPSolution, solve_ocp, solve_ocp_batch, solve_ocp_queue
 from ._solver import SolverOptions
 
 GLIDE_3D_BANK_LIMIT_DEG: float = 80.0
@@ -209,8 +209,18 @@ def solve_footprint(
     steps_per_interval: int = 4,
     options: SolverOptions | None = None,
     programs: ProgramCache | None = None,
+    method: str = "queue",
+    lanes: int | None = None,
+    every: int = 5,
+    progress: Callable[[dict], None] | None = None,
 ) -> list[FootprintPoint]:
-    """The footprint: one 3-D glide per heading offset, all solved as one batched compiled call.
+    """The footprint: one 3-D glide per heading offset, all solved by one compiled program.
+
+    ``method="queue"`` (default): `solve_ocp_queue` with continuation over the offsets in
+    increasing order -- the lanes start cold at spread offsets and every other problem starts warm
+    from the converged solution of its nearest offset, so a converged problem costs nothing more
+    and most problems need only a few iterations. ``method="batch"``: `solve_ocp_batch`, every
+    problem cold in one vmapped while loop (each costs as much as the slowest).
 
     Args:
         problem: the glide problem (vehicle, case, limits).
@@ -220,12 +230,16 @@ def solve_footprint(
         n_segments, intervals_per_segment, steps_per_interval: transcription sizes.
         options: interior-point options.
         programs: a `ProgramCache` (compiled programs reused across calls), or None.
+        method: ``"queue"`` or ``"batch"`` (above).
+        lanes, every, progress: of `solve_ocp_queue` (lanes: problems solved at once, default the
+            number of local devices; every: iterations per round [-]; progress: a function of a
+            dict called after every round) -- the queue only.
 
     Returns:
-        One `FootprintPoint` per offset.
+        One `FootprintPoint` per offset, in the order given.
 
     Raises:
-        PrahvInputError: no offsets or bad sizes.
+        PrahvInputError: no offsets, bad sizes or an unknown method.
 
     Example:
         >>> pts = solve_footprint(glide_problem(paper_model(), "B(30,10-5,5)"), [0.0, 90.0])  # doctest: +SKIP
@@ -236,7 +250,17 @@ def solve_footprint(
     probs = [glide_3d_problem(problem, heading_offset_deg=d, heading0_deg=heading0_deg, rotating=rotating) for d in offsets]
     guesses = [glide_3d_guess(problem, heading_offset_deg=d, heading0_deg=heading0_deg) for d in offsets]
     sizes = dict(n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
-    sols = solve_ocp_batch(probs, guesses=guesses, options=options, programs=programs, **sizes)
+    if method == "batch":
+        sols = solve_ocp_batch(probs, guesses=guesses, options=options, programs=programs, **sizes)
+    elif method == "queue":
+        order = sorted(range(len(offsets)), key=lambda i: offsets[i])  # neighbours in the list are close
+        ordered = solve_ocp_queue([probs[i] for i in order], guesses=[guesses[i] for i in order], options=options,
+                                  programs=programs, lanes=lanes, every=every, continuation=True, progress=progress, **sizes)
+        sols = [None] * len(offsets)
+        for i, sol in zip(order, ordered):
+            sols[i] = sol
+    else:
+        raise PrahvInputError(f"method must be 'queue' or 'batch', got {method!r}")
     return [_footprint_point(sol, heading_offset_deg=d, heading0_deg=heading0_deg) for d, sol in zip(offsets, sols)]
 
 

@@ -8,8 +8,10 @@ one compilation; the outcome as host values in an `OCPSolution`.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
 
 import equinox as eqx
 import jax
@@ -20,7 +22,7 @@ from .._errors import PrahvInputError
 from ._compile_cache import ProgramCache
 from ._ocp import OCPGuess, OptimalControlProblem
 from ._shooting import ShootingTranscription
-from ._solver import NLPResult, SolverOptions, describe, interior_point, result_from_leaves, result_leaves
+from ._solver import NLPDerivatives, NLPResult, SolverOptions, describe, interior_point, result_from_leaves, result_leaves
 
 
 class OCPSolution(NamedTuple):
@@ -237,3 +239,245 @@ def solve_ocp_batch(
         traj_i = {k: v[i] for k, v in out[1].items()}
         sols.append(_solution(tr, res_i, traj_i, options, t1 - t0, t2 - t1))
     return sols
+
+
+class _Lane(NamedTuple):
+    """What one lane of `solve_ocp_queue` is solving: the problem index and how it started."""
+
+    index: int
+    warm: bool
+
+
+def _queue_program(static, options: SolverOptions, warm_options: SolverOptions, every: int, treedef):
+    """The round program of `solve_ocp_queue`: up to `every` interior-point iterations on each lane.
+
+    Per lane (vmapped): a fresh lane starts (`InteriorPoint.init`, cold from z0 or warm from
+    (z0, lam0, mu0) with ``warm_options``' lower barrier), any other lane resumes from its state
+    leaves; then `InteriorPoint.step` while `InteriorPoint.terminate` says go on, at most `every`
+    times; then `InteriorPoint.postprocess` and the dense trajectory of the iterate.
+    """
+
+    def lane(d, z0, lam0, mu0, warm, fresh, leaves):
+        t = eqx.combine(d, static)
+        values = t.evaluate
+
+        def ders(z, lam, mu):
+            return NLPDerivatives(*t.derivatives(z, lam, mu))
+
+        def start():
+            cold, hot = options.init(values, z0), warm_options.init(values, z0, lam0, mu0)
+            return jax.tree_util.tree_map(lambda a, b: jnp.where(warm, a, b), hot, cold)
+
+        st = jax.lax.cond(fresh, start, lambda: jax.tree_util.tree_unflatten(treedef, leaves))
+        st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < every),
+                                   lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0)))
+        res = options.postprocess(st)
+        return jax.tree_util.tree_leaves(st), options.terminate(st)[0], result_leaves(res), t.trajectory(res.z)
+
+    def run(dyn_b, z0_b, lam0_b, mu0_b, warm_b, fresh_b, leaves_b):
+        return jax.vmap(lane)(dyn_b, z0_b, lam0_b, mu0_b, warm_b, fresh_b, leaves_b)
+
+    return run
+
+
+def _lane_sharding(lanes: int):
+    """A sharding of the lane axis over every local device (when there are several and they divide it), else None."""
+    devices = jax.local_devices()
+    if len(devices) < 2 or lanes % len(devices):
+        return None
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("lane",))
+    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("lane"))
+
+
+def solve_ocp_queue(
+    problems: Sequence[OptimalControlProblem],
+    *,
+    n_segments: int = 10,
+    intervals_per_segment: int = 4,
+    steps_per_interval: int = 4,
+    guesses: Sequence[OCPGuess] | OCPGuess | None = None,
+    options: SolverOptions | None = None,
+    programs: ProgramCache | None = None,
+    lanes: int | None = None,
+    every: int = 5,
+    continuation: bool = False,
+    warm_barrier: float = 1e-4,
+    progress: Callable[[dict], None] | None = None,
+) -> list[OCPSolution]:
+    """Solve a family of problems of one structure on a few lanes of one compiled program, as a work queue.
+
+    `solve_ocp_batch` runs every problem in one vmapped while loop, so each costs as much as the
+    slowest (the derivatives are compute-bound: a lane that has converged still costs a full
+    iteration). Here one compiled program runs up to `every` iterations on ``lanes`` problems at
+    once (vmapped; the lanes sharded over the local devices when there are several, e.g. both
+    cores of a CPU started with ``XLA_FLAGS=--xla_force_host_platform_device_count=2``); between
+    these rounds the host takes the result of every lane that has stopped and starts the next
+    problem of the queue in it. One compilation serves all rounds and problems.
+
+    With ``continuation`` the problems are an ordered one-parameter family (neighbours in the list
+    are close, e.g. heading offsets in increasing order): the lanes start cold at evenly spread
+    problems, and each next problem starts warm (primal point and multipliers, barrier
+    ``warm_barrier``) from the converged solution nearest to it in the list; a warm start that
+    does not converge is solved again from its cold guess. Without it every problem starts cold,
+    exactly as in `solve_ocp_batch` (the same iterates up to rounding).
+
+    Args:
+        problems: the problems (at least one), of one structure (as `solve_ocp_batch`).
+        n_segments, intervals_per_segment, steps_per_interval: as `solve_ocp`.
+        guesses: one guess per problem, one for all, or None (each problem's default guess).
+        options: interior-point options (default `SolverOptions()`).
+        programs: a `ProgramCache` to reuse compiled programs across calls (default: a fresh one).
+        lanes: problems solved at once (default: the number of local devices, at most the
+            number of problems) [-].
+        every: iterations per round (the most a lane runs after its problem has stopped) [-].
+        continuation: warm-start each problem from its nearest converged neighbour.
+        warm_barrier: initial barrier parameter of a warm start [-].
+        progress: None, or a function called on the host after every round with a dict:
+            ``round``, ``solved`` (problems finished), ``converged`` (of those), ``problems``,
+            ``seconds`` (wall time of the solve so far [s]).
+
+    Returns:
+        One `OCPSolution` per problem, in the order given; their compile and solve times are those
+        of the whole queue [s].
+
+    Raises:
+        PrahvInputError: no problems, problems of different structure, bad lanes / every.
+
+    Example:
+        >>> sols = solve_ocp_queue([prob_a, prob_b], continuation=True)  # doctest: +SKIP
+    """
+    _check_sizes(n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval)
+    problems = list(problems)
+    n_prob = len(problems)
+    if not problems:
+        raise PrahvInputError("solve_ocp_queue needs at least one problem")
+    lanes = len(jax.local_devices()) if lanes is None else lanes
+    for name, val in (("lanes", lanes), ("every", every)):
+        if not isinstance(val, (int, np.integer)) or isinstance(val, bool) or val < 1:
+            raise PrahvInputError(f"solve_ocp_queue: {name} must be a positive integer, got {val!r}")
+    lanes = min(int(lanes), n_prob)  # every lane holds a problem from the first round
+    if not (math.isfinite(warm_barrier) and warm_barrier > 0.0):
+        raise PrahvInputError(f"solve_ocp_queue: warm_barrier must be positive, got {warm_barrier!r}")
+    trs = [ShootingTranscription(p, n_segments=int(n_segments), intervals_per_segment=int(intervals_per_segment),
+                                 steps_per_interval=int(steps_per_interval)) for p in problems]
+    parts = [eqx.partition(t, eqx.is_array) for t in trs]
+    static = parts[0][1]
+    for _, s in parts[1:]:
+        if jax.tree_util.tree_structure(s) != jax.tree_util.tree_structure(static) or s != static:
+            raise PrahvInputError("solve_ocp_queue: the problems must share one structure (same functions, sizes and scales)")
+    if guesses is None or isinstance(guesses, OCPGuess):
+        guesses = [guesses] * n_prob
+    if len(guesses) != n_prob:
+        raise PrahvInputError(f"solve_ocp_queue: {len(guesses)} guesses for {n_prob} problems")
+    options = options or SolverOptions()
+    warm_options = dataclasses.replace(options, barrier_init=float(warm_barrier))
+    tr0 = trs[0]
+    cold_z = [np.asarray(t.initial_point(g if g is not None else t.problem.default_guess())) for t, g in zip(trs, guesses)]
+    dyns = [jax.tree_util.tree_map(np.asarray, d) for d, _ in parts]
+    dtype = cold_z[0].dtype
+
+    def stand_in(z):
+        return jnp.zeros((), z.dtype), jnp.zeros((tr0.n_eq,), z.dtype), jnp.zeros((tr0.n_ineq,), z.dtype)
+
+    shapes = jax.eval_shape(lambda z: options.init(stand_in, z), jax.ShapeDtypeStruct(cold_z[0].shape, dtype))
+    treedef = jax.tree_util.tree_structure(shapes)
+    sharding = _lane_sharding(int(lanes))
+    put = (lambda x: jnp.asarray(x)) if sharding is None else (lambda x: jax.device_put(x, sharding))
+
+    # the lanes' inputs (host copies; a new problem overwrites its lane's row)
+    z0_b = np.stack([cold_z[0]] * lanes)
+    lam0_b = np.zeros((lanes, tr0.n_eq), dtype)
+    mu0_b = np.ones((lanes, tr0.n_ineq), dtype)
+    warm_b = np.zeros(lanes, bool)
+    fresh_b = np.ones(lanes, bool)
+    dyn_b = jax.tree_util.tree_map(lambda *xs: np.stack(xs), *([dyns[0]] * lanes))
+    leaves_b = [put(np.zeros((lanes, *a.shape), a.dtype)) for a in jax.tree_util.tree_leaves(shapes)]
+
+    programs = ProgramCache() if programs is None else programs
+    run = _queue_program(static, options, warm_options, int(every), treedef)
+    args = (jax.tree_util.tree_map(put, dyn_b), put(z0_b), put(lam0_b), put(mu0_b), put(warm_b), put(fresh_b), leaves_b)
+    t0 = time.perf_counter()
+    compiled = programs.compiled(run, ("ocp-queue", static), (options, warm_options, int(every), int(lanes)), args)
+    t1 = time.perf_counter()
+
+    results: list[OCPSolution | None] = [None] * n_prob
+    failed: dict[int, OCPSolution] = {}  # the last failed attempt of a problem that may be tried again
+    converged_res: dict[int, NLPResult] = {}
+    tried_cold: set[int] = set()
+    tried_warm: set[int] = set()
+    pending = list(range(n_prob))
+    in_lane: list[_Lane | None] = [None] * lanes
+    last_of: list[int | None] = [None] * lanes
+    if continuation and lanes > 1:  # lane j starts cold at the j-th of `lanes` evenly spread problems
+        firsts = sorted({int(round(j * (n_prob - 1) / (lanes - 1))) for j in range(lanes)})
+        pending = firsts + [i for i in pending if i not in firsts]
+
+    def can_warm(i: int) -> bool:
+        return continuation and bool(converged_res) and i not in tried_warm
+
+    def next_problem(last: int | None) -> _Lane | None:
+        """The next problem for a lane whose last problem was `last` (None: none yet), and whether it starts warm."""
+        ready = [i for i in pending if i not in tried_cold or can_warm(i)]
+        if not ready:
+            return None
+        if continuation and converged_res:  # the pending problem nearest to this lane's last one (else to any converged one)
+            ref = [last] if last is not None else list(converged_res)
+            i = min(ready, key=lambda k: (min(abs(k - r) for r in ref), k))
+        else:
+            i = ready[0]
+        pending.remove(i)
+        return _Lane(i, can_warm(i))
+
+    def load(j: int, item: _Lane) -> None:
+        i = item.index
+        for row, val in zip(jax.tree_util.tree_leaves(dyn_b), jax.tree_util.tree_leaves(dyns[i])):
+            row[j] = val
+        warm_b[j] = item.warm
+        if item.warm:
+            tried_warm.add(i)
+            src = converged_res[min(converged_res, key=lambda k: (abs(k - i), k))]
+            z0_b[j], lam0_b[j], mu0_b[j] = np.asarray(src.z), np.asarray(src.lam), np.asarray(src.mu)
+        else:
+            tried_cold.add(i)
+            z0_b[j] = cold_z[i]
+        fresh_b[j] = True
+        in_lane[j] = item
+
+    for j in range(lanes):
+        item = next_problem(None)
+        if item is not None:
+            load(j, item)
+    rounds = 0
+    while any(item is not None for item in in_lane):
+        out = compiled(jax.tree_util.tree_map(put, dyn_b), put(z0_b), put(lam0_b), put(mu0_b), put(warm_b), put(fresh_b),
+                       leaves_b)
+        leaves_b, done = out[0], np.asarray(out[1])
+        rounds += 1
+        fresh_b[:] = False
+        finished = [j for j in range(lanes) if in_lane[j] is not None and done[j]]
+        if finished:
+            res_host, traj_host = jax.device_get(out[2]), jax.device_get(out[3])
+        for j in finished:
+            item = in_lane[j]
+            in_lane[j], last_of[j] = None, item.index
+            res = result_from_leaves(x[j] for x in res_host)
+            sol = _solution(trs[item.index], res, {k: v[j] for k, v in traj_host.items()}, options, t1 - t0, 0.0)
+            if bool(res.converged):
+                converged_res[item.index] = res
+                results[item.index] = sol
+                failed.pop(item.index, None)
+            else:  # tried again from the other start if there is one left
+                failed[item.index] = sol
+                pending.append(item.index)
+        for j in range(lanes):
+            if in_lane[j] is None:
+                item = next_problem(last_of[j])
+                if item is not None:
+                    load(j, item)
+        if progress is not None:
+            progress({"round": rounds, "solved": sum(r is not None for r in results), "converged": len(converged_res),
+                      "problems": n_prob, "seconds": time.perf_counter() - t1})
+    for i, sol in failed.items():  # no start left: the last attempt
+        results[i] = sol
+    t2 = time.perf_counter()
+    return [r._replace(solve_seconds=t2 - t1) for r in results]
