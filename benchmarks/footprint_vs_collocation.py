@@ -1,6 +1,6 @@
 """Cross-check of the 3-D glide footprint: prahv_jax (batched multiple shooting) vs CasADi + IPOPT collocation.
 
-``python benchmarks/footprint_vs_collocation.py [--case "B(30,10-5,5)"] [--offsets 0,45,90] [--intervals 40]``
+``python benchmarks/footprint_vs_collocation.py [--case "B(30,10-5,5)"] [--offsets 0,45,90 | --headings N] [--intervals 40]``
 
 The same 3-D problem (`prahv_jax._trajectory._glide_3d`) written independently in CasADi: the
 spherical non-rotating point mass (h, lon, lat, v, gamma, psi), the paper's Eq. 8-9 model, US76 and
@@ -9,8 +9,14 @@ of `glide_vs_collocation.py`), constant gravity g0 over a sphere of the US76 rad
 Radau collocation of degree 3, alpha / bank / elevator at every collocation point, free t_f, the 2-D
 glide's path constraints at every collocation point, IPOPT with exact Hessians; one solve per
 heading offset, maximising downrange cos(delta) + crossrange sin(delta). The JAX side solves all
-offsets as one batched call. Prints one JSON line per offset (both landing points and their
-relative difference) and one summary line (wall times, the 32-problem speed ratio if asked).
+offsets by one call of `solve_footprint` (default: the work queue with continuation). Prints one JSON
+line per CasADi offset (both landing points and their relative difference) and one summary line:
+wall and process CPU times of both sides, the sequential CasADi time of the whole family (scaled
+from the offsets it solved when ``--casadi-offsets`` picks a few), the ratios, iterations per
+problem, the converged count and the load average.
+
+The speed goal (c) of issue 16 (32 problems): ``python benchmarks/footprint_vs_collocation.py
+--headings 32 --casadi-offsets 0,10,21,31 --devices 2 --warm``.
 """
 
 from __future__ import annotations
@@ -108,46 +114,103 @@ def solve_collocation_3d(case: str, offset_deg: float, *, intervals: int = 40, d
             "converged": ok, "setup_seconds": t0 - t_setup, "solve_seconds": time.perf_counter() - t0}
 
 
+def _family(args) -> list[float]:
+    """The JAX family's heading offsets [deg]: ``--headings N`` evenly over [0, 90], else ``--offsets``."""
+    if args.headings:
+        return [float(x) for x in np.linspace(0.0, 90.0, args.headings)]
+    return [float(s) for s in args.offsets.split(",")]
+
+
+def _casadi_offsets(args, offsets: list[float]) -> list[float]:
+    """The offsets CasADi solves [deg]: ``--casadi-offsets`` (indices into the family), else all of them."""
+    if args.casadi_offsets is None:
+        return offsets
+    return [offsets[int(i)] for i in args.casadi_offsets.split(",")]
+
+
 def main(argv=None):
     """Solve the offsets with both methods and print the comparison."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="B(30,10-5,5)")
     ap.add_argument("--offsets", default="0,45,90", help="heading offsets [deg], comma separated")
+    ap.add_argument("--headings", type=int, default=0, help="instead of --offsets: N offsets evenly over 0..90 deg")
+    ap.add_argument("--casadi-offsets", default=None,
+                    help="indices of the offsets CasADi solves (comma separated; default all); the sequential CasADi time of "
+                    "the whole family is then scaled from these")
     ap.add_argument("--intervals", type=int, default=40, help="LGR intervals")
     ap.add_argument("--segments", type=int, default=10)
     ap.add_argument("--control-intervals", type=int, default=2)
     ap.add_argument("--steps", type=int, default=4)
+    ap.add_argument("--method", choices=("queue", "batch"), default="queue", help="solve_footprint's method")
+    ap.add_argument("--lanes", type=int, default=None, help="queue lanes (default: the number of devices)")
+    ap.add_argument("--every", type=int, default=5, help="queue iterations per round")
+    ap.add_argument("--devices", type=int, default=1, help="host devices (XLA_FLAGS, set before JAX starts)")
+    ap.add_argument("--warm", action="store_true", help="also time a second JAX solve of the family (compiled program reused)")
     args = ap.parse_args(argv)
+    if args.devices > 1:
+        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={args.devices}").strip()
     import jax
 
     jax.config.update("jax_enable_x64", True)
     from prahv_jax import paper_model
+    from prahv_jax._trajectory._compile_cache import ProgramCache
     from prahv_jax._trajectory._glide_3d import solve_footprint
     from prahv_jax._trajectory._problem import glide_problem
 
-    offsets = [float(s) for s in args.offsets.split(",")]
-    t0 = time.perf_counter()
-    pts = solve_footprint(glide_problem(paper_model(), args.case), offsets, n_segments=args.segments,
-                          intervals_per_segment=args.control_intervals, steps_per_interval=args.steps)
-    jax_wall = time.perf_counter() - t0
-    col_wall = 0.0
-    for off, p in zip(offsets, pts):
+    offsets = _family(args)
+    problem = glide_problem(paper_model(), args.case)
+    programs = ProgramCache()
+    kw = dict(n_segments=args.segments, intervals_per_segment=args.control_intervals, steps_per_interval=args.steps,
+              method=args.method, lanes=args.lanes, every=args.every, programs=programs)
+    load0 = os.getloadavg()[0]
+    c0, t0 = time.process_time(), time.perf_counter()
+    pts = solve_footprint(problem, offsets, **kw)
+    jax_wall, jax_cpu = time.perf_counter() - t0, time.process_time() - c0
+    warm = None
+    if args.warm:
+        c1, t1 = time.process_time(), time.perf_counter()
+        again = solve_footprint(problem, offsets, **kw)
+        warm = {"wall_s": time.perf_counter() - t1, "cpu_s": time.process_time() - c1,
+                "same_landing_points": all(abs(a.downrange - b.downrange) < 1e-6 and abs(a.crossrange - b.crossrange) < 1e-6
+                                           for a, b in zip(pts, again))}
+    by_offset = {round(o, 9): p for o, p in zip(offsets, pts)}
+    col_wall = col_cpu = 0.0
+    cas = _casadi_offsets(args, offsets)
+    worst = 0.0
+    for off in cas:
+        p = by_offset[round(off, 9)]
+        c2, t2 = time.process_time(), time.perf_counter()
         col = solve_collocation_3d(args.case, off, intervals=args.intervals)
-        col_wall += col["setup_seconds"] + col["solve_seconds"]
+        col["wall_s"], col["cpu_s"] = time.perf_counter() - t2, time.process_time() - c2
+        col_wall += col["wall_s"]
+        col_cpu += col["cpu_s"]
         dist = math.hypot(col["downrange_m"], col["crossrange_m"])
         diff = math.hypot(p.downrange - col["downrange_m"], p.crossrange - col["crossrange_m"])
+        worst = max(worst, diff / dist)
         print(json.dumps({
             "heading_offset_deg": off,
-            "jax": {"downrange_m": p.downrange, "crossrange_m": p.crossrange, "final_time_s": p.final_time, "converged": p.converged},
+            "jax": {"downrange_m": p.downrange, "crossrange_m": p.crossrange, "final_time_s": p.final_time, "converged": p.converged,
+                    "iterations": p.solution.iterations},
             "casadi_ipopt_lgr": col,
             "landing_point_difference_over_distance": diff / dist,
             "rel_diff_objective": ((p.downrange * math.cos(math.radians(off)) + p.crossrange * math.sin(math.radians(off)))
                                    / (col["downrange_m"] * math.cos(math.radians(off)) + col["crossrange_m"] * math.sin(math.radians(off)))
                                    - 1.0),
         }), flush=True)
-    print(json.dumps({"case": args.case, "problems": len(offsets), "jax_batched_compile_s": pts[0].solution.compile_seconds,
-                      "jax_batched_solve_s": pts[0].solution.solve_seconds, "jax_wall_s": jax_wall,
-                      "casadi_sequential_wall_s": col_wall}), flush=True)
+    scale = len(offsets) / len(cas)
+    print(json.dumps({
+        "case": args.case, "problems": len(offsets), "method": args.method, "devices": len(jax.local_devices()),
+        "lanes": args.lanes, "every": args.every,
+        "jax_compile_s": pts[0].solution.compile_seconds, "jax_solve_s": pts[0].solution.solve_seconds,
+        "jax_wall_s": jax_wall, "jax_cpu_s": jax_cpu, "jax_warm": warm,
+        "jax_converged": sum(p.converged for p in pts), "jax_iterations": [p.solution.iterations for p in pts],
+        "casadi_problems": len(cas), "casadi_wall_s": col_wall, "casadi_cpu_s": col_cpu,
+        "casadi_sequential_wall_s_scaled": col_wall * scale, "casadi_sequential_cpu_s_scaled": col_cpu * scale,
+        "ratio_wall": col_wall * scale / jax_wall, "ratio_cpu": col_cpu * scale / jax_cpu,
+        "ratio_wall_warm": None if warm is None else col_wall * scale / warm["wall_s"],
+        "ratio_cpu_warm": None if warm is None else col_cpu * scale / warm["cpu_s"],
+        "worst_landing_point_difference": worst, "load_average_start_end": [load0, os.getloadavg()[0]],
+    }), flush=True)
 
 
 if __name__ == "__main__":

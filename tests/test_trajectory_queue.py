@@ -73,5 +73,9 @@ def test_queue_input_errors():
         solve_ocp_queue([_double_integrator(1.0)], every=0)
     with pytest.raises(PrahvInputError, match="warm_barrier"):
         solve_ocp_queue([_double_integrator(1.0)], warm_barrier=-1.0)
+    with pytest.raises(PrahvInputError, match="starts"):
+        solve_ocp_queue([_double_integrator(1.0)], starts=[0])  # starts need continuation
+    with pytest.raises(PrahvInputError, match="starts"):
+        solve_ocp_queue([_double_integrator(1.0), _double_integrator(2.0)], lanes=1, continuation=True, starts=[0, 1])
     with pytest.raises(PrahvInputError, match="structure"):
         solve_ocp_queue([_double_integrator(1.0), _test_problem()])

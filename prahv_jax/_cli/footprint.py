@@ -1,14 +1,41 @@
-"""``prahv footprint``: reachable landing points of the 3-D glide, one problem per heading offset, solved as one batch."""
+"""``prahv footprint``: reachable landing points of the 3-D glide, one problem per heading offset, one compiled solver for all."""
 
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 
 from .._model_resolver import MODEL_NAMES
 from ._common import add_force_flag, add_json_flag, finite_float
 
+PROGRESS_EVERY_S = 5.0
+"""Besides a line per finished problem, a progress line at least this often [s]."""
+
+
+class _Progress:
+    """The queue's progress on stderr: a line when the program is compiled, when a problem finishes, and every
+    `PROGRESS_EVERY_S` (problem, heading offset, iteration, constraint violation of every lane)."""
+
+    def __init__(self):
+        self._solved = 0
+        self._last = None
+
+    def __call__(self, info: dict) -> None:
+        now = time.perf_counter()
+        if self._last is None:
+            print(f"prahv footprint: solver compiled (or loaded) in {info['compile_seconds']:.1f} s", file=sys.stderr, flush=True)
+            self._last = now
+        if info["solved"] == self._solved and now - self._last < PROGRESS_EVERY_S:
+            return
+        self._solved, self._last = info["solved"], now
+        lanes = "; ".join(
+            f"offset {ln['heading_offset_deg']:.1f} deg ({'warm' if ln['warm'] else 'cold'}) iteration {ln['iteration']}, "
+            f"violation {ln['violation']:.1e}{', restoration' if ln['restoration'] else ''}{' (done)' if ln['done'] else ''}"
+            for ln in info["lanes"] if ln is not None)
+        print(f"prahv footprint: {info['solved']}/{info['problems']} solved ({info['converged']} converged), "
+              f"{info['seconds']:.1f} s: {lanes}", file=sys.stderr, flush=True)
 
 
 def register(subparsers) -> None:
@@ -18,7 +45,8 @@ def register(subparsers) -> None:
         help="3-D glide footprint (maximum down-range, cross-range) over a spherical Earth, one batched solve",
         description="For each heading offset delta, maximise downrange cos(delta) + crossrange sin(delta) of the landing "
         "point of the 3-D trimmed glide B(h0_km,M0-hf_km,Mf) (alpha, bank controls; the 2-D glide's constraints); all "
-        "problems are solved as one batched (vmapped) interior-point call. Exit 1 when a problem does not converge.",
+        "problems are solved by one compiled interior-point program, run as a work queue with continuation over the "
+        "offsets (each starts warm from its converged neighbour). Exit 1 when a problem does not converge.",
     )
     p.add_argument("--model", choices=MODEL_NAMES, default="paper", help="aero model (default: paper, Eq. 9)")
     p.add_argument("--case", default="B(30,10-5,5)", help="boundary values B(h0_km,M0-hf_km,Mf) (default B(30,10-5,5))")
@@ -72,10 +100,11 @@ def run(args) -> dict:
     else:
         offsets = list(np.linspace(-0.5 * args.span_deg, 0.5 * args.span_deg, args.headings))
     programs = ProgramCache(enable_compilation_cache())
-    print(f"prahv footprint: {len(offsets)} problems, one batched compile + solve ...", file=sys.stderr, flush=True)
+    print(f"prahv footprint: {len(offsets)} problems, one compiled program (work queue with continuation) ...",
+          file=sys.stderr, flush=True)
     pts = solve_footprint(problem, offsets, heading0_deg=args.heading_deg, rotating=args.rotating,
                           n_segments=args.segments, intervals_per_segment=args.intervals, steps_per_interval=args.steps,
-                          programs=programs)
+                          programs=programs, progress=_Progress())
     sol0 = pts[0].solution
     conv = [p for p in pts if p.converged]
     result = {

@@ -217,9 +217,9 @@ def solve_footprint(
     """The footprint: one 3-D glide per heading offset, all solved by one compiled program.
 
     ``method="queue"`` (default): `solve_ocp_queue` with continuation over the offsets in
-    increasing order -- the lanes start cold at spread offsets and every other problem starts warm
-    from the converged solution of its nearest offset, so a converged problem costs nothing more
-    and most problems need only a few iterations. ``method="batch"``: `solve_ocp_batch`, every
+    increasing order -- the offset nearest 0 (the maximum down-range) starts cold, every other
+    problem warm from the converged solution of its nearest offset, so a converged problem costs
+    nothing more and most problems need only a few iterations. ``method="batch"``: `solve_ocp_batch`, every
     problem cold in one vmapped while loop (each costs as much as the slowest).
 
     Args:
@@ -233,7 +233,8 @@ def solve_footprint(
         method: ``"queue"`` or ``"batch"`` (above).
         lanes, every, progress: of `solve_ocp_queue` (lanes: problems solved at once, default the
             number of local devices; every: iterations per round [-]; progress: a function of a
-            dict called after every round) -- the queue only.
+            dict called after every round, its lanes' problems also given as
+            ``heading_offset_deg`` [deg]) -- the queue only.
 
     Returns:
         One `FootprintPoint` per offset, in the order given.
@@ -254,8 +255,17 @@ def solve_footprint(
         sols = solve_ocp_batch(probs, guesses=guesses, options=options, programs=programs, **sizes)
     elif method == "queue":
         order = sorted(range(len(offsets)), key=lambda i: offsets[i])  # neighbours in the list are close
+        # the one cold start: the offset nearest the maximum down-range (the others may have several local optima,
+        # e.g. near 85 deg, where a cold start can end on the lesser one; continuation from 0 follows the best)
+        first = min(range(len(order)), key=lambda k: abs(offsets[order[k]]))
+
+        def report(info):  # the lanes' problems as heading offsets [deg]
+            lanes_info = [None if ln is None else {**ln, "heading_offset_deg": offsets[order[ln["problem"]]]} for ln in info["lanes"]]
+            progress({**info, "lanes": lanes_info})
+
         ordered = solve_ocp_queue([probs[i] for i in order], guesses=[guesses[i] for i in order], options=options,
-                                  programs=programs, lanes=lanes, every=every, continuation=True, progress=progress, **sizes)
+                                  programs=programs, lanes=lanes, every=every, continuation=True, starts=[first],
+                                  progress=None if progress is None else report, **sizes)
         sols = [None] * len(offsets)
         for i, sol in zip(order, ordered):
             sols[i] = sol

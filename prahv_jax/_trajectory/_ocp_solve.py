@@ -272,7 +272,8 @@ def _queue_program(static, options: SolverOptions, warm_options: SolverOptions, 
         st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < every),
                                    lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0)))
         res = options.postprocess(st)
-        return jax.tree_util.tree_leaves(st), options.terminate(st)[0], result_leaves(res), t.trajectory(res.z)
+        info = (st.iteration, st.violation, st.restoration)
+        return jax.tree_util.tree_leaves(st), options.terminate(st)[0], result_leaves(res), t.trajectory(res.z), info
 
     def run(dyn_b, z0_b, lam0_b, mu0_b, warm_b, fresh_b, leaves_b):
         return jax.vmap(lane)(dyn_b, z0_b, lam0_b, mu0_b, warm_b, fresh_b, leaves_b)
@@ -301,6 +302,7 @@ def solve_ocp_queue(
     lanes: int | None = None,
     every: int = 5,
     continuation: bool = False,
+    starts: Sequence[int] | None = None,
     warm_barrier: float = 1e-4,
     progress: Callable[[dict], None] | None = None,
 ) -> list[OCPSolution]:
@@ -315,10 +317,12 @@ def solve_ocp_queue(
     problem of the queue in it. One compilation serves all rounds and problems.
 
     With ``continuation`` the problems are an ordered one-parameter family (neighbours in the list
-    are close, e.g. heading offsets in increasing order): the lanes start cold at evenly spread
-    problems, and each next problem starts warm (primal point and multipliers, barrier
-    ``warm_barrier``) from the converged solution nearest to it in the list; a warm start that
-    does not converge is solved again from its cold guess. Without it every problem starts cold,
+    are close, e.g. heading offsets in increasing order): the problems ``starts`` are solved cold
+    first (default: one per lane, evenly spread; a lane without one waits for the first converged
+    solution), then each lane takes the pending problem nearest to its last one and starts it warm
+    (primal point and multipliers, barrier ``warm_barrier``) from the converged solution nearest
+    to it in the list; a problem whose start does not converge is solved again from its other
+    start (cold guess or warm) when it has not had it yet. Without it every problem starts cold,
     exactly as in `solve_ocp_batch` (the same iterates up to rounding).
 
     Args:
@@ -331,10 +335,15 @@ def solve_ocp_queue(
             number of problems) [-].
         every: iterations per round (the most a lane runs after its problem has stopped) [-].
         continuation: warm-start each problem from its nearest converged neighbour.
+        starts: with continuation, the indices of the problems solved cold first (at most one
+            per lane), or None.
         warm_barrier: initial barrier parameter of a warm start [-].
         progress: None, or a function called on the host after every round with a dict:
             ``round``, ``solved`` (problems finished), ``converged`` (of those), ``problems``,
-            ``seconds`` (wall time of the solve so far [s]).
+            ``seconds`` (wall time of the solve so far [s]), ``compile_seconds`` [s], and
+            ``lanes``: per lane None (idle) or a dict of the problem it ran in this round
+            (``problem``: its index, ``warm``: started warm, ``iteration``, scaled ``violation``
+            [-], ``restoration``: in the restoration phase, ``done``: it stopped).
 
     Returns:
         One `OCPSolution` per problem, in the order given; their compile and solve times are those
@@ -355,7 +364,13 @@ def solve_ocp_queue(
     for name, val in (("lanes", lanes), ("every", every)):
         if not isinstance(val, (int, np.integer)) or isinstance(val, bool) or val < 1:
             raise PrahvInputError(f"solve_ocp_queue: {name} must be a positive integer, got {val!r}")
-    lanes = min(int(lanes), n_prob)  # every lane holds a problem from the first round
+    lanes = min(int(lanes), n_prob)
+    if starts is not None:
+        starts = [int(i) for i in starts]
+        if not continuation or not 1 <= len(starts) <= lanes or len(set(starts)) != len(starts) \
+                or any(not 0 <= i < n_prob for i in starts):
+            raise PrahvInputError(f"solve_ocp_queue: starts must be 1..lanes={lanes} distinct problem indices, with "
+                                  f"continuation, got {starts!r}")
     if not (math.isfinite(warm_barrier) and warm_barrier > 0.0):
         raise PrahvInputError(f"solve_ocp_queue: warm_barrier must be positive, got {warm_barrier!r}")
     trs = [ShootingTranscription(p, n_segments=int(n_segments), intervals_per_segment=int(intervals_per_segment),
@@ -389,9 +404,12 @@ def solve_ocp_queue(
     lam0_b = np.zeros((lanes, tr0.n_eq), dtype)
     mu0_b = np.ones((lanes, tr0.n_ineq), dtype)
     warm_b = np.zeros(lanes, bool)
-    fresh_b = np.ones(lanes, bool)
+    fresh_b = np.zeros(lanes, bool)
     dyn_b = jax.tree_util.tree_map(lambda *xs: np.stack(xs), *([dyns[0]] * lanes))
-    leaves_b = [put(np.zeros((lanes, *a.shape), a.dtype)) for a in jax.tree_util.tree_leaves(shapes)]
+    # an idle lane holds a stopped state (its loop does nothing) until a problem is loaded into it
+    stopped = jax.tree_util.tree_unflatten(treedef, [np.zeros((lanes, *a.shape), a.dtype) for a in jax.tree_util.tree_leaves(shapes)])
+    stopped = stopped._replace(done=np.ones(lanes, bool), iteration=np.full(lanes, options.max_iterations, np.int32))
+    leaves_b = [put(np.asarray(x, a.dtype)) for x, a in zip(jax.tree_util.tree_leaves(stopped), jax.tree_util.tree_leaves(shapes))]
 
     programs = ProgramCache() if programs is None else programs
     run = _queue_program(static, options, warm_options, int(every), treedef)
@@ -408,9 +426,10 @@ def solve_ocp_queue(
     pending = list(range(n_prob))
     in_lane: list[_Lane | None] = [None] * lanes
     last_of: list[int | None] = [None] * lanes
-    if continuation and lanes > 1:  # lane j starts cold at the j-th of `lanes` evenly spread problems
-        firsts = sorted({int(round(j * (n_prob - 1) / (lanes - 1))) for j in range(lanes)})
-        pending = firsts + [i for i in pending if i not in firsts]
+    if continuation:  # the cold starts first (default: lane j at the j-th of `lanes` evenly spread problems)
+        if starts is None:
+            starts = sorted({int(round(j * (n_prob - 1) / max(lanes - 1, 1))) for j in range(lanes)})
+        pending = list(starts) + [i for i in pending if i not in starts]
 
     def can_warm(i: int) -> bool:
         return continuation and bool(converged_res) and i not in tried_warm
@@ -443,7 +462,7 @@ def solve_ocp_queue(
         fresh_b[j] = True
         in_lane[j] = item
 
-    for j in range(lanes):
+    for j in range(lanes if starts is None else len(starts)):
         item = next_problem(None)
         if item is not None:
             load(j, item)
@@ -454,6 +473,7 @@ def solve_ocp_queue(
         leaves_b, done = out[0], np.asarray(out[1])
         rounds += 1
         fresh_b[:] = False
+        running = list(in_lane)
         finished = [j for j in range(lanes) if in_lane[j] is not None and done[j]]
         if finished:
             res_host, traj_host = jax.device_get(out[2]), jax.device_get(out[3])
@@ -475,8 +495,13 @@ def solve_ocp_queue(
                 if item is not None:
                     load(j, item)
         if progress is not None:
+            its, viols, rests = (np.asarray(x) for x in out[4])
             progress({"round": rounds, "solved": sum(r is not None for r in results), "converged": len(converged_res),
-                      "problems": n_prob, "seconds": time.perf_counter() - t1})
+                      "problems": n_prob, "seconds": time.perf_counter() - t1, "compile_seconds": t1 - t0,
+                      "lanes": [None if it is None else {"problem": it.index, "warm": it.warm, "iteration": int(its[j]),
+                                                         "violation": float(viols[j]), "restoration": bool(rests[j]),
+                                                         "done": bool(done[j])}
+                                for j, it in enumerate(running)]})
     for i, sol in failed.items():  # no start left: the last attempt
         results[i] = sol
     t2 = time.perf_counter()
