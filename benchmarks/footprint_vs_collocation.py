@@ -125,7 +125,7 @@ def _casadi_offsets(args, offsets: list[float]) -> list[float]:
     """The offsets CasADi solves [deg]: ``--casadi-offsets`` (indices into the family), else all of them."""
     if args.casadi_offsets is None:
         return offsets
-    return [offsets[int(i)] for i in args.casadi_offsets.split(",")]
+    return [offsets[int(i)] for i in args.casadi_offsets.split(",") if i.strip()]
 
 
 def main(argv=None):
@@ -135,8 +135,8 @@ def main(argv=None):
     ap.add_argument("--offsets", default="0,45,90", help="heading offsets [deg], comma separated")
     ap.add_argument("--headings", type=int, default=0, help="instead of --offsets: N offsets evenly over 0..90 deg")
     ap.add_argument("--casadi-offsets", default=None,
-                    help="indices of the offsets CasADi solves (comma separated; default all); the sequential CasADi time of "
-                    "the whole family is then scaled from these")
+                    help="indices of the offsets CasADi solves (comma separated; default all; '' for none); the sequential "
+                    "CasADi time of the whole family is then scaled from these")
     ap.add_argument("--intervals", type=int, default=40, help="LGR intervals")
     ap.add_argument("--segments", type=int, default=10)
     ap.add_argument("--control-intervals", type=int, default=2)
@@ -197,7 +197,9 @@ def main(argv=None):
                                    / (col["downrange_m"] * math.cos(math.radians(off)) + col["crossrange_m"] * math.sin(math.radians(off)))
                                    - 1.0),
         }), flush=True)
-    scale = len(offsets) / len(cas)
+    scale = len(offsets) / max(len(cas), 1)
+    if not cas:  # JAX only: no ratios
+        col_wall = col_cpu = float("nan")
     print(json.dumps({
         "case": args.case, "problems": len(offsets), "method": args.method, "devices": len(jax.local_devices()),
         "lanes": args.lanes, "every": args.every,
