@@ -1,4 +1,4 @@
-"""Forward-mode helpers: derivatives of elementwise functions at the primal point; second-order chain rule."""
+"""Autodiff helpers: derivatives of elementwise functions at the primal point; dense Jacobians and weighted Hessians of small functions."""
 
 from __future__ import annotations
 
@@ -82,66 +82,46 @@ def elementwise_derivatives(fn):
     return wrapped
 
 
-def second_order_jvp(fun, x: Float[Array, " d"], x1: Float[Array, "d p"], x2: Float[Array, "d p p"]):
-    """Value, first and second derivatives of ``fun(x(w))`` in w from the Taylor coefficients of x.
-
-    With ``x1 = dx/dw`` and ``x2 = d^2x/dw^2`` at the point, returns ``f``, ``J = f'(x) x1`` and
-    ``H = f''(x)[x1, x1] + f'(x) x2`` (the chain rule to second order) by one nested forward pass
-    seeded directly with those coefficients (vmapped `jax.jvp` of `jax.jvp`).
+def value_and_jacobian(fun, x: Float[Array, " d"]):
+    """Value and Jacobian of ``fun: R^d -> R^k`` at x by forward mode (d tangent lanes).
 
     Args:
         fun: ``R^d -> R^k``.
-        x: point (d,). x1: first-order coefficients (d, p). x2: second-order coefficients (d, p, p).
+        x: point (d,).
 
     Returns:
-        ``(f (k,), J (k, p), H (k, p, p))``.
+        ``(f (k,), J (k, d))``.
 
     Example:
-        >>> f, j, h = second_order_jvp(lambda x: x**2, jnp.array([3.0]), jnp.array([[2.0]]), jnp.array([[[1.0]]]))
-        >>> float(f[0]), float(j[0, 0]), float(h[0, 0, 0])  # (3 + 2 w + w^2 / 2)^2 at w = 0
-        (9.0, 12.0, 14.0)
-    """
-
-    def inner(xp, t):
-        return jax.jvp(fun, (xp,), (t,))
-
-    def outer(t_l, s_m, st_lm):
-        (f, df), (_, d2) = jax.jvp(inner, (x, t_l), (s_m, st_lm))
-        return f, df, d2
-
-    over_l = jax.vmap(outer, in_axes=(1, None, 1))
-    f, df, d2 = jax.vmap(over_l, in_axes=(None, 1, 2))(x1, x1, x2)  # (m, l, k)
-    return f[0, 0], jnp.swapaxes(df[0], 0, 1), jnp.transpose(d2, (2, 1, 0))
-
-
-def second_order_chain(fun, x: Float[Array, " d"], x1: Float[Array, "d p"], x2: Float[Array, "d p p"]):
-    """`second_order_jvp` through the dense derivatives of ``fun`` at x: the same ``(f, J, H)``.
-
-    ``fun``'s Jacobian (k, d) and Hessian (k, d, d) are taken once at the point (forward over
-    forward in the d input directions), then contracted with the Taylor coefficients:
-    ``J = f' x1``, ``H = f''[x1, x1] + f' x2``. When d is small and p large (a vector field of a
-    few physical inputs carrying sensitivities in many decision variables) the function runs in
-    ``d + d^2`` tangent lanes instead of ``p + p^2``: for the glide's segments d = 5 and p = 11
-    (30 lanes instead of 132), for the 3-D glide d = 9 and p = 17.
-
-    Args:
-        fun: ``R^d -> R^k``.
-        x: point (d,). x1: first-order coefficients (d, p). x2: second-order coefficients (d, p, p).
-
-    Returns:
-        ``(f (k,), J (k, p), H (k, p, p))``.
-
-    Example:
-        >>> f, j, h = second_order_chain(lambda x: x**2, jnp.array([3.0]), jnp.array([[2.0]]), jnp.array([[[1.0]]]))
-        >>> float(f[0]), float(j[0, 0]), float(h[0, 0, 0])
-        (9.0, 12.0, 14.0)
+        >>> f, j = value_and_jacobian(lambda x: x[:1] ** 2 * x[1:], jnp.array([3.0, 2.0]))
+        >>> float(f[0]), [float(v) for v in j[0]]
+        (18.0, [12.0, 9.0])
     """
     eye = jnp.eye(x.shape[0], dtype=x.dtype)
+    return jax.vmap(lambda e: jax.jvp(fun, (x,), (e,)), out_axes=(None, 1))(eye)
 
-    def first(xx):
-        fx, jx = jax.vmap(lambda e: jax.jvp(fun, (xx,), (e,)), out_axes=(None, 1))(eye)
-        return jx, (fx, jx)
 
-    hes, (f, jac) = jax.jacfwd(first, has_aux=True)(x)  # (k, d, d), (k,), (k, d)
-    half = jnp.einsum("kab,bq->kaq", hes, x1)
-    return f, jac @ x1, jnp.einsum("ap,kaq->kpq", x1, half) + jnp.einsum("ka,apq->kpq", jac, x2)
+def weighted_hessian(fun, x: Float[Array, " d"], weights: Float[Array, " k"]) -> Float[Array, "d d"]:
+    """Hessian of ``weights . fun(x)`` at x by forward over reverse mode (d tangents of one gradient).
+
+    The Hessian of one weighted sum of a function's outputs (a Lagrangian term) costs about d
+    reverse passes, whatever the number of outputs k; forward over forward mode would carry
+    d + d^2 tangent lanes through ``fun`` for all k outputs (3.3x the time on the glide's field,
+    benchmarks/README.md).
+
+    Args:
+        fun: ``R^d -> R^k``.
+        x: point (d,).
+        weights: (k,).
+
+    Returns:
+        The Hessian (d, d) (symmetric to rounding).
+
+    Example:
+        >>> h = weighted_hessian(lambda x: jnp.stack([x[0] ** 2 * x[1], x[1] ** 3]), jnp.array([3.0, 2.0]), jnp.array([1.0, 2.0]))
+        >>> [[float(v) for v in r] for r in h]
+        [[4.0, 6.0], [6.0, 24.0]]
+    """
+    grad = jax.grad(lambda y: weights @ fun(y))
+    eye = jnp.eye(x.shape[0], dtype=x.dtype)
+    return jax.vmap(lambda e: jax.jvp(grad, (x,), (e,))[1])(eye)

@@ -26,6 +26,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._custom_types import Array, Float
+
 _TABLEAU = diffrax.Tsit5.tableau
 _N_STAGES = len(_TABLEAU.a_lower) + 1  # 7 with the FSAL stage, whose weight in b is 0
 # stages actually evaluated per step: Tsit5's last stage only feeds the error estimate
@@ -36,9 +38,13 @@ for _i, _row in enumerate(_TABLEAU.a_lower[: _N_EVAL - 1]):
     _A[_i + 1, : len(_row)] = _row
 _C = np.concatenate([[0.0], np.asarray(_TABLEAU.c[: _N_EVAL - 1], float)])
 _B = np.asarray(_TABLEAU.b_sol[:_N_EVAL], float)
+#: Field evaluations per step.
+N_STAGES = _N_EVAL
+#: Normalised times of the stages within a step [-].
+STAGE_TIMES = _C
 
 
-def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool = False):
+def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool = False, save_stages: bool = False):
     """Integrate ``dy/dt = field(t, y, None)`` over ``t in [0, 1]`` with ``n_steps`` equal Tsit5 steps.
 
     Args:
@@ -46,10 +52,14 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
         y0: state at t = 0.
         n_steps: number of steps (static).
         include_start: also return y0 as the first saved state.
+        save_stages: also return the stage states ``Y_{n,i}`` at which the field was evaluated
+            (each leaf ``(n_steps, N_STAGES) + shape``; stage i of step n is at time
+            ``(n + STAGE_TIMES[i]) / n_steps``), for `tsit5_tangents` / `tsit5_adjoints`.
 
     Returns:
         The state after every step, each leaf stacked on a new leading axis of length
-        ``n_steps`` (``n_steps + 1`` with ``include_start``).
+        ``n_steps`` (``n_steps + 1`` with ``include_start``); with ``save_stages`` the pair
+        ``(states, stage states)``.
 
     Example:
         >>> ys = tsit5_fixed_steps(lambda t, y, a: -y, jnp.ones(1), 4)
@@ -63,19 +73,106 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
     tmap = jax.tree_util.tree_map
 
     def step(y, t0):
-        ks0 = tmap(lambda x: jnp.zeros((_N_EVAL,) + x.shape, x.dtype), y)
+        zeros = tmap(lambda x: jnp.zeros((_N_EVAL,) + x.shape, x.dtype), y)
 
-        def stage(i, ks):
+        def stage(i, carry):
+            ks, stages = carry
             yi = tmap(lambda x, k: x + jnp.tensordot(a[i], k, 1) * dt, y, ks)
             fi = field(t0 + c[i] * dt, yi, None)
-            return tmap(lambda k, f: k.at[i].set(f), ks, fi)
+            ks = tmap(lambda k, f: k.at[i].set(f), ks, fi)
+            if save_stages:
+                stages = tmap(lambda st, x: st.at[i].set(x), stages, yi)
+            return ks, stages
 
-        ks = jax.lax.fori_loop(0, _N_EVAL, stage, ks0)
+        ks, stages = jax.lax.fori_loop(0, _N_EVAL, stage, (zeros, zeros if save_stages else None))
         y1 = tmap(lambda x, k: x + jnp.tensordot(b, k, 1) * dt, y, ks)
-        return y1, y1
+        return y1, (y1, stages)
 
     times = jnp.arange(n_steps, dtype=dtype) * dt
-    _, ys = jax.lax.scan(step, y0, times)
+    _, (ys, stages) = jax.lax.scan(step, y0, times)
     if include_start:
         ys = tmap(lambda s, rest: jnp.concatenate([s[None], rest]), y0, ys)
-    return ys
+    return (ys, stages) if save_stages else ys
+
+
+def tsit5_tangents(jac: Float[Array, "steps stages m m"], forcing: Float[Array, "steps stages m p"], y1_0: Float[Array, "m p"]):
+    """First-order tangents of the fixed Tsit5 steps from the field's Jacobians at the stage states.
+
+    The linearisation of `tsit5_fixed_steps` (the same tableau and ``dt = 1 / n_steps``): with the
+    stage derivative ``k_{n,i} = f(Y_{n,i}, w)`` its tangent is ``K_{n,i} = jac_{n,i} Y'_{n,i} +
+    forcing_{n,i}`` (``jac = df/dY``, ``forcing = df/dw`` in the p tangent directions), the stage
+    tangents ``Y'_{n,i} = y'_n + dt sum_j a_ij K_{n,j}`` and ``y'_{n+1} = y'_n + dt sum_i b_i K_{n,i}``:
+    the exact derivative of the discrete flow. Linear algebra only (the field is not called): the
+    stages are unrolled with the tableau's constants and the steps are a `jax.lax.scan`.
+
+    Args:
+        jac: ``df/dY`` at every stage state (n_steps, N_STAGES, m, m) [field unit / state unit].
+        forcing: ``df/dw`` at every stage (n_steps, N_STAGES, m, p) [field unit / w unit].
+        y1_0: tangent of the initial state (m, p) [state unit / w unit].
+
+    Returns:
+        ``(stage tangents (n_steps, N_STAGES, m, p), tangents after every step (n_steps, m, p))``.
+
+    Example:
+        >>> j = jnp.full((4, N_STAGES, 1, 1), -1.0)  # y' = -y: dy(1)/dy0 = exp(-1) to Tsit5 accuracy
+        >>> _, ts = tsit5_tangents(j, jnp.zeros((4, N_STAGES, 1, 1)), jnp.ones((1, 1)))
+        >>> bool(abs(ts[-1, 0, 0] - jnp.exp(-1.0)) < 1e-6)
+        True
+    """
+    dt = 1.0 / jac.shape[0]
+
+    def step(y1, inp):
+        jn, fn = inp
+        ks, stages = [], []
+        for i in range(_N_EVAL):
+            yi = y1 + dt * sum((_A[i, j] * ks[j] for j in range(i) if _A[i, j] != 0.0), jnp.zeros_like(y1))
+            stages.append(yi)
+            ks.append(jn[i] @ yi + fn[i])
+        y_next = y1 + dt * sum((_B[i] * ks[i] for i in range(_N_EVAL) if _B[i] != 0.0), jnp.zeros_like(y1))
+        return y_next, (jnp.stack(stages), y_next)
+
+    _, (stages, ys) = jax.lax.scan(step, y1_0, (jac, forcing))
+    return stages, ys
+
+
+def tsit5_adjoints(jac: Float[Array, "steps stages m m"], direct: Float[Array, "steps m"]) -> Float[Array, "steps stages m"]:
+    """Adjoints ``dL/dk_{n,i}`` of the stage derivatives of the fixed Tsit5 steps, for an L linear in the saved states.
+
+    The transpose of `tsit5_tangents`: with ``direct[n] = dL/dy_{n+1}`` (the explicit weight of the
+    state after step n) the reverse sweep gives ``kbar_{n,i} = dt (b_i ybar_{n+1} + sum_{j>i} a_ji
+    jac_{n,j}^T kbar_{n,j})`` and ``ybar_n = ybar_{n+1} + sum_i jac_{n,i}^T kbar_{n,i} + direct[n-1]``.
+    With them, the Hessian of L in the parameters is the sum over the stages of the stage
+    Hessians of the field weighted by ``kbar`` (the second-order adjoint identity), see
+    `ShootingTranscription.segment_derivatives`.
+
+    Args:
+        jac: ``df/dY`` at every stage state (n_steps, N_STAGES, m, m) [field unit / state unit].
+        direct: explicit ``dL/dy`` of the state after each step (n_steps, m) [L unit / state unit].
+
+    Returns:
+        ``kbar`` (n_steps, N_STAGES, m) [L unit / field unit].
+
+    Example:
+        >>> j = jnp.zeros((2, N_STAGES, 1, 1))  # y' = f(w): y(1) = y0 + sum dt b_i k_i
+        >>> kb = tsit5_adjoints(j, jnp.array([[0.0], [1.0]]))
+        >>> bool(jnp.allclose(kb[:, :, 0], 0.5 * jnp.asarray(_B)))
+        True
+    """
+    dt = 1.0 / jac.shape[0]
+
+    def step(ybar_later, inp):
+        jn, dn = inp
+        ybar = ybar_later + dn
+        kbar = [None] * _N_EVAL
+        ybar_stage = [None] * _N_EVAL
+        for i in reversed(range(_N_EVAL)):
+            acc = _B[i] * ybar
+            for j in range(i + 1, _N_EVAL):
+                if _A[j, i] != 0.0:
+                    acc = acc + _A[j, i] * ybar_stage[j]
+            kbar[i] = dt * acc
+            ybar_stage[i] = jn[i].T @ kbar[i]
+        return ybar + sum(ybar_stage), jnp.stack(kbar)
+
+    _, kbar = jax.lax.scan(step, jnp.zeros_like(direct[0]), (jac, direct), reverse=True)
+    return kbar

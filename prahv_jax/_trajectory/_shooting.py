@@ -40,10 +40,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._autodiff import second_order_chain
+from .._autodiff import value_and_jacobian, weighted_hessian
 from .._custom_types import Array, Float
 from .._errors import PrahvInputError
-from ._fixed_step import tsit5_fixed_steps
+from ._fixed_step import STAGE_TIMES, tsit5_adjoints, tsit5_fixed_steps, tsit5_tangents
 from ._ocp import OCPGuess, OptimalControlProblem
 from ._solver import NLPDerivatives
 from ._spline import natural_spline_matrix, segment_moment_matrix, spline_eval
@@ -248,9 +248,9 @@ class ShootingTranscription(eqx.Module):
         """Normalised times of the fixed steps in a segment, optionally with 0."""
         return np.arange(0 if include_start else 1, self.n_steps + 1) / self.n_steps
 
-    def _fixed_steps(self, field, y0, *, include_start: bool):
+    def _fixed_steps(self, field, y0, *, include_start: bool, save_stages: bool = False):
         """The fixed Tsit5 steps of ``field`` over one normalised segment (`tsit5_fixed_steps`)."""
-        return tsit5_fixed_steps(field, y0, self.n_steps, include_start=include_start)
+        return tsit5_fixed_steps(field, y0, self.n_steps, include_start=include_start, save_stages=save_stages)
 
     def _segment_field(self, k, w):
         """The normalised segment vector field ``tau, y -> dy/dtau`` for local inputs w."""
@@ -295,76 +295,100 @@ class ShootingTranscription(eqx.Module):
         n_x, n_u = self.n_x, self.n_u
         return xi[0], xi[1 : 1 + n_x], xi[1 + n_x : 1 + n_x + n_u], xi[1 + n_x + n_u :]
 
-    def segment_taylor(self, w: Float[Array, "seg n_local"]):
-        """Outputs of every segment with their exact first and second derivatives in the local inputs.
+    def _stage_rates(self, xi):
+        """The normalised field ``t_f / N * rates`` as a function of ``xi = [t, x, u, p, t_f / N]`` (SI)."""
+        t, x, u, par = self._split_inputs(xi[:-1])
+        return xi[-1] * self._rates(t, x, u, par)
 
-        Forward sensitivity integration: the state is carried with its first- and second-order
-        sensitivities on the same fixed Tsit5 steps (the exact derivatives of the discrete flow).
-        The problem's functions (vector field, path constraints) are differentiated in their own
-        few arguments ``[t, x, u, p]`` once per evaluation and chained with the Taylor coefficients
-        of those arguments (`second_order_chain`); the arguments themselves (state, spline controls,
-        time) are linear maps of the state and the local inputs.
+    def _path_of_inputs(self, xi):
+        """`path_values` as a function of ``xi = [t, x, u, p]`` (SI)."""
+        t, x, u, par = self._split_inputs(xi)
+        return self.path_values(t, x, u, par)
+
+    def segment_derivatives(self, w: Float[Array, "seg n_local"], weights: Float[Array, "seg n_out"]):
+        """Outputs of every segment, their Jacobians in the local inputs, and the Hessians of the weighted outputs.
+
+        The exact derivatives of the discrete flow (the fixed Tsit5 steps), computed in five passes
+        so that only the plain integration runs step after step:
+
+        1. the plain integration, saving the stage states (`tsit5_fixed_steps` with ``save_stages``);
+        2. at all stage states at once (one batched call, not inside the step loop) the value,
+           Jacobian and Hessian of the normalised field in its few arguments ``xi = [t, x, u, p,
+           t_f / N]``, and likewise of the path constraints at the step points
+           (`value_jacobian_hessian`); the arguments are linear in the state and the local inputs
+           (``xi' = P Y' + Q``: a selection of the state, the spline controls, time and scale);
+        3. the first-order tangents of the steps from those Jacobians (`tsit5_tangents`, linear
+           algebra only), giving the output Jacobians;
+        4. the adjoints of the weighted outputs through the same linearisation (`tsit5_adjoints`);
+        5. the Hessian of ``weights . outputs`` as the second-order adjoint identity: every
+           nonlinear evaluation contributes its input tangents' congruence with its adjoint-weighted
+           Hessian, ``H = sum_stages xi'^T (kbar . d2f) xi' + sum_points xi'^T (weights . d2g) xi'``
+           (everything else in the flow is linear).
+
+        This replaced the forward propagation of second-order sensitivities (an (n_y, p, p) state
+        tensor per segment through every Runge-Kutta stage, whose memory traffic dominated each
+        derivative evaluation); see benchmarks/README.md.
+
+        Args:
+            w: local inputs of every segment (seg, n_local) [scaled].
+            weights: weight of every output of `segment` (seg, n_out) [-] (the Lagrangian's
+                multipliers of the outputs).
 
         Returns:
-            ``(outs, jac, d2)`` of shapes ``(seg, n_out)``, ``(seg, n_out, n_local)`` and
-            ``(seg, n_out, n_local, n_local)``.
+            ``(outs, jac, hess)`` of shapes ``(seg, n_out)``, ``(seg, n_out, n_local)`` and
+            ``(seg, n_local, n_local)`` (the Hessian of ``weights[k] . outs[k]`` in ``w[k]``).
         """
-        nl, n_seg, n_y = self.n_local, self.n_segments, self.n_x + self.n_q
-        eye = jnp.eye(nl, dtype=w.dtype)
-        ks = jnp.arange(n_seg, dtype=w.dtype)
-
-        def inputs_taylor(k, tau, yk, y1k, y2k, wk):
-            # [t, x, u, p, t_f / N] is linear in (y, w) (x a selection, the spline controls linear in
-            # their nodes, t and the scale linear in t_f): its first-order coefficients by one jvp per
-            # local input, its second-order ones are the state's own
-            xi, xi1 = jax.vmap(lambda dy, dw: jax.jvp(lambda y_, w_: self._physical_inputs(k, tau, y_, w_), (yk, wk), (dy, dw)),
-                               in_axes=(1, 0), out_axes=(None, 1))(y1k, eye)
-            n_rest = xi.shape[0] - 1 - self.n_x
-            xi2 = jnp.concatenate([jnp.zeros((1, nl, nl), wk.dtype), y2k[: self.n_x], jnp.zeros((n_rest, nl, nl), wk.dtype)])
-            return xi, xi1, xi2
-
-        def rates(xi):
-            t, x, u, par = self._split_inputs(xi)
-            return self._rates(t, x, u, par)
-
-        def seg_field(tau, k, yk, y1k, y2k, wk):
-            xi, xi1, xi2 = inputs_taylor(k, tau, yk, y1k, y2k, wk)
-            r, r1, r2 = second_order_chain(rates, xi[:-1], xi1[:-1], xi2[:-1])
-            s, s1, s2 = xi[-1], xi1[-1], xi2[-1]  # the time scale t_f / N (product rule below)
-            f1 = r[:, None] * s1[None, :] + s * r1
-            f2 = (r[:, None, None] * s2[None] + r1[:, :, None] * s1[None, None, :] + s1[None, :, None] * r1[:, None, :]
-                  + s * r2)
-            return s * r, f1, f2
-
-        def field(tau, state, args):
-            y, y1, y2 = state
-            return jax.vmap(seg_field, in_axes=(None, 0, 0, 0, 0, 0))(tau, ks, y, y1, y2, w)
-
         p_ = self.problem
-        sx = jnp.asarray(p_.state_scale, w.dtype)
-        y0 = jax.vmap(self._y0)(w)
-        y1_0 = jnp.zeros((n_seg, n_y, nl), w.dtype).at[:, jnp.arange(self.n_x), jnp.arange(self.n_x)].set(sx)
-        y2_0 = jnp.zeros((n_seg, n_y, nl, nl), w.dtype)
-        ts = jnp.asarray(self._taus(False), w.dtype)
-        states = self._fixed_steps(field, (y0, y1_0, y2_0), include_start=False)
-        ys, y1s, y2s = (jnp.moveaxis(a, 0, 1) for a in states)  # (seg, step, ...)
-        out_scale = jnp.asarray(np.concatenate([p_.state_scale, np.full(self.n_q, p_.objective_scale)]), w.dtype)
+        nl, n_seg, n_x, n_y, n_st = self.n_local, self.n_segments, self.n_x, self.n_x + self.n_q, self.n_steps
+        dtype = w.dtype
+        ks = jnp.arange(n_seg, dtype=dtype)
+        out_scale = jnp.asarray(np.concatenate([p_.state_scale, np.full(self.n_q, p_.objective_scale)]), dtype)
+        # 1. plain integration with its stage states
+        ys, stages = jax.vmap(lambda k, wk: self._fixed_steps(self._segment_field(k, wk), self._y0(wk), include_start=False,
+                                                              save_stages=True))(ks, w)  # (seg, N, n_y), (seg, N, S, n_y)
+        stage_tau = jnp.asarray((np.arange(n_st)[:, None] + STAGE_TIMES[None, :]) / n_st, dtype)  # (N, S)
+        step_tau = jnp.asarray(self._taus(False), dtype)  # (N,)
 
-        def path(xi):
-            t, x, u, par = self._split_inputs(xi)
-            return self.path_values(t, x, u, par)
+        def inputs(k, tau, y, wk):  # xi and its derivative Q in w at a fixed state (xi is linear in w)
+            return self._physical_inputs(k, tau, y, wk), jax.jacfwd(lambda w_: self._physical_inputs(k, tau, y, w_))(wk)
 
-        def point(k, tau, yj, y1j, y2j, wk):
-            xi, xi1, xi2 = inputs_taylor(k, tau, yj, y1j, y2j, wk)
-            return second_order_chain(path, xi[:-1], xi1[:-1], xi2[:-1])
-
-        def seg_out(k, ysk, y1sk, y2sk, wk):
-            g, g1, g2 = jax.vmap(point, in_axes=(None, 0, 0, 0, 0, None))(k, ts, ysk, y1sk, y2sk, wk)
-            end = (ysk[-1] / out_scale, y1sk[-1] / out_scale[:, None], y2sk[-1] / out_scale[:, None, None])
-            return (jnp.concatenate([end[0], g.reshape(-1)]), jnp.concatenate([end[1], g1.reshape(-1, nl)]),
-                    jnp.concatenate([end[2], g2.reshape(-1, nl, nl)]))
-
-        return jax.vmap(seg_out)(ks, ys, y1s, y2s, w)
+        per_stage = jax.vmap(jax.vmap(inputs, in_axes=(None, 0, 0, None)), in_axes=(None, 0, 0, None))  # over (N, S)
+        xi_s, q_s = jax.vmap(per_stage, in_axes=(0, None, 0, 0))(ks, stage_tau, stages, w)  # (seg, N, S, d), (.., d, nl)
+        per_step = jax.vmap(inputs, in_axes=(None, 0, 0, None))
+        xi_g, q_g = jax.vmap(per_step, in_axes=(0, None, 0, 0))(ks, step_tau, ys, w)
+        xi_g, q_g = xi_g[..., :-1], q_g[..., :-1, :]  # the path constraints take [t, x, u, p]
+        # 2. batched Jacobians of the field and the path constraints in their arguments
+        _, jf = jax.vmap(lambda x: value_and_jacobian(self._stage_rates, x))(xi_s.reshape(-1, xi_s.shape[-1]))
+        jf = jf.reshape(xi_s.shape[:-1] + jf.shape[1:])  # (seg, N, S, n_y, d)
+        g, jg = jax.vmap(lambda x: value_and_jacobian(self._path_of_inputs, x))(xi_g.reshape(-1, xi_g.shape[-1]))
+        g = g.reshape(xi_g.shape[:-1] + g.shape[1:])  # (seg, N, n_path)
+        jg = jg.reshape(xi_g.shape[:-1] + jg.shape[1:])  # (seg, N, n_path, d_g)
+        # the state enters xi at rows 1 .. n_x: d xi / d y = P (a selection)
+        sel = slice(1, 1 + n_x)
+        jf_y = jnp.zeros(jf.shape[:-1] + (n_y,), dtype).at[..., :n_x].set(jf[..., sel])  # (seg, N, S, n_y, n_y)
+        forcing = jnp.einsum("...od,...dl->...ol", jf, q_s)
+        # 3. first-order tangents
+        y1_0 = jnp.zeros((n_y, nl), dtype).at[jnp.arange(n_x), jnp.arange(n_x)].set(jnp.asarray(p_.state_scale, dtype))
+        y1_stage, y1_step = jax.vmap(tsit5_tangents, in_axes=(0, 0, None))(jf_y, forcing, y1_0)
+        t_s = q_s.at[..., sel, :].add(y1_stage[..., :n_x, :])  # xi' at the stages (seg, N, S, d, nl)
+        t_g = q_g.at[..., sel, :].add(y1_step[..., :n_x, :])  # xi' at the step points (seg, N, d_g, nl)
+        jac_g = jnp.einsum("...cd,...dl->...cl", jg, t_g)  # (seg, N, n_path, nl)
+        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, -1)], axis=1)
+        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, -1, nl)], axis=1)
+        # 4. adjoints of weights . outs
+        w_end = weights[:, :n_y] / out_scale
+        w_g = weights[:, n_y:].reshape(n_seg, n_st, -1)
+        direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
+        direct = direct.at[:, -1].add(w_end)
+        kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
+        # 5. Hessian of the weighted outputs: the adjoint-weighted Hessians of every nonlinear evaluation
+        wf = jax.vmap(lambda x, c: weighted_hessian(self._stage_rates, x, c))(xi_s.reshape(-1, xi_s.shape[-1]), kbar.reshape(-1, n_y))
+        wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
+                                                                                 w_g.reshape(-1, w_g.shape[-1]))
+        wf = wf.reshape(xi_s.shape + xi_s.shape[-1:])
+        wg = wg.reshape(xi_g.shape + xi_g.shape[-1:])
+        hess = jnp.einsum("snidp,snide,snieq->spq", t_s, wf, t_s) + jnp.einsum("sndp,snde,sneq->spq", t_g, wg, t_g)
+        return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
 
     # ---- end function --------------------------------------------------------------------
     def end_values(self, e: Float[Array, " n_end"]) -> Float[Array, " 1+n_psi"]:
@@ -498,11 +522,6 @@ class ShootingTranscription(eqx.Module):
         n, n_seg, n_x, n_q = self.n_variables, self.n_segments, self.n_x, self.n_q
         ns = self.n_steps * self.n_path
         w = jnp.einsum("kln,n->kl", a, z)
-        outs, jac_w, d2_w = self.segment_taylor(w)
-        e = b @ z
-        ends = self.end_values(e)
-        jac_e = jax.jacfwd(self.end_values)(e)
-        f, c, g = self._assemble(z, outs, ends)
         n_cont = n_x * n_seg
         e_m, _, g_m, _ = self._linear_parts()
         n_lin = e_m.shape[0]
@@ -513,8 +532,11 @@ class ShootingTranscription(eqx.Module):
         if self.problem.lagrange is not None:
             y = y.at[:, n_x].set(1.0)
         y = y.at[:, n_x + n_q :].set(mu[: n_seg * ns].reshape(n_seg, ns) * mask)
-        h_w = jnp.einsum("ko,kolm->klm", y, d2_w)
-        h_w = 0.5 * (h_w + jnp.swapaxes(h_w, 1, 2))
+        outs, jac_w, h_w = self.segment_derivatives(w, y)
+        e = b @ z
+        ends = self.end_values(e)
+        jac_e = jax.jacfwd(self.end_values)(e)
+        f, c, g = self._assemble(z, outs, ends)
         lam_end = jnp.concatenate([jnp.ones((1,), z.dtype), lam[n_cont + n_lin :]])
         h_e = jax.hessian(lambda ee: lam_end @ self.end_values(ee))(e)
         hess = jnp.einsum("kln,klm,kmp->np", a, h_w, a) + b.T @ (0.5 * (h_e + h_e.T)) @ b

@@ -131,9 +131,10 @@ class Transcription(eqx.Module):
         dense constraints, flattened (the glide is autonomous: any segment index)."""
         return self.shooting.segment(jnp.zeros((), w.dtype), w)
 
-    def segment_taylor(self, w: Float[Array, "seg n_local"]):
-        """Outputs of every segment with exact first and second derivatives (`ShootingTranscription.segment_taylor`)."""
-        return self.shooting.segment_taylor(w)
+    def segment_derivatives(self, w: Float[Array, "seg n_local"], weights: Float[Array, "seg n_out"]):
+        """Outputs of every segment, their Jacobians and the Hessians of the weighted outputs
+        (`ShootingTranscription.segment_derivatives`)."""
+        return self.shooting.segment_derivatives(w, weights)
 
     @property
     def n_eq(self) -> int:
