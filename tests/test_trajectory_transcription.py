@@ -81,44 +81,33 @@ def test_dense_grid_includes_interior_points():
     assert tr.n_path == 11  # 8 bounds + heating + 2 elevator
 
 
-def test_forward_sensitivities_equal_nested_jacfwd_of_the_segment(small):
-    """The variational-equation integration equals differentiating the discrete flow twice."""
-    tr = small[0]
-    z = small[1]
+def test_segment_derivatives_equal_autodiff_of_the_segment(small):
+    """The adjoint passes equal differentiating the discrete flow (outputs, Jacobian, weighted Hessian)."""
+    tr, z = small[0], small[1]
     w = jnp.einsum("kln,n->kl", jnp.asarray(tr.local_maps()), z)
+    n_out = tr.segment(w[0]).shape[0]
+    weights = jax.random.normal(jax.random.PRNGKey(7), (tr.n_segments, n_out))
 
-    def nested(wk):
-        def both(u):
-            o = tr.segment(u)
-            return o, o
+    def reference(wk, yk):
+        return tr.segment(wk), jax.jacfwd(tr.segment)(wk), jax.hessian(lambda u: yk @ tr.segment(u))(wk)
 
-        def first(u):
-            jac, o = jax.jacfwd(both, has_aux=True)(u)
-            return jac, (jac, o)
-
-        d2, (jac, o) = jax.jacfwd(first, has_aux=True)(wk)
-        return o, jac, d2
-
-    ref = eqx.filter_jit(jax.vmap(nested))(w)
-    got = eqx.filter_jit(tr.segment_taylor)(w)
+    ref = eqx.filter_jit(jax.vmap(reference))(w, weights)
+    got = eqx.filter_jit(tr.segment_derivatives)(w, weights)
     for a, b in zip(got, ref):
+        assert a.shape == b.shape
         assert_allclose(a, b, rtol=1e-10, atol=1e-11 * float(jnp.max(jnp.abs(b))))
 
 
-def test_second_order_jvp_is_the_chain_rule():
-    from prahv_jax._autodiff import second_order_jvp
+def test_value_and_jacobian_and_weighted_hessian():
+    from prahv_jax._autodiff import value_and_jacobian, weighted_hessian
 
     def fun(x):
-        return jnp.stack([jnp.sin(x[0]) * x[1], jnp.exp(x[1] - x[0] ** 2)])
+        return jnp.stack([jnp.sin(x[0]) * x[1], jnp.exp(x[1] - x[0] ** 2), x[2] * x[0]])
 
-    def inner(w):  # x(w), a smooth map R^2 -> R^2
-        return jnp.stack([w[0] ** 2 + jnp.cos(w[1]), w[0] * w[1]])
-
-    w = jnp.array([0.3, -0.7])
-    x1 = jax.jacfwd(inner)(w)
-    x2 = jax.jacfwd(jax.jacfwd(inner))(w)
-    f, j, h = jax.jit(second_order_jvp, static_argnums=0)(fun, inner(w), x1, x2)
-    comp = lambda ww: fun(inner(ww))
-    assert_allclose(f, comp(w), rtol=1e-14)
-    assert_allclose(j, jax.jacfwd(comp)(w), rtol=1e-13)
-    assert_allclose(h, jax.jit(jax.hessian(comp))(w), rtol=1e-12, atol=1e-14)
+    x = jnp.array([0.3, -0.7, 1.1])
+    c = jnp.array([0.5, -2.0, 3.0])
+    f, j = jax.jit(value_and_jacobian, static_argnums=0)(fun, x)
+    h = jax.jit(weighted_hessian, static_argnums=0)(fun, x, c)
+    assert_allclose(f, fun(x), rtol=1e-15)
+    assert_allclose(j, jax.jacrev(fun)(x), rtol=1e-14)
+    assert_allclose(h, jnp.einsum("k,kab->ab", c, jax.hessian(fun)(x)), rtol=1e-13, atol=1e-15)

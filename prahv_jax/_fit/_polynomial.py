@@ -65,8 +65,8 @@ def design_matrix_np(basis: Basis, inputs: np.ndarray) -> np.ndarray:
     return _monomial_columns(np, basis, [x[:, j] for j in range(x.shape[1])])
 
 
-def _monomial_columns(xp, basis: Basis, xs):
-    """The design matrix's columns prod_j x_j^e_j with the array namespace `xp` (jax.numpy or numpy)."""
+def _monomials(xp, basis: Basis, xs) -> list:
+    """The monomials prod_j x_j^e_j of `basis` (one array each) with the array namespace `xp` (jax.numpy or numpy)."""
     cols = []
     for mono in basis:
         term = xp.ones_like(xs[0])
@@ -74,7 +74,26 @@ def _monomial_columns(xp, basis: Basis, xs):
             if e:
                 term = term * x**e
         cols.append(term)
-    return xp.stack(cols, axis=-1)
+    return cols
+
+
+def _monomial_columns(xp, basis: Basis, xs):
+    """The design matrix: the monomials of `basis` stacked on the last axis."""
+    return xp.stack(_monomials(xp, basis, xs), axis=-1)
+
+
+def _polynomial(basis: Basis, coef, xs):
+    """``sum_k coef_k prod_j x_j^e_kj``: the model's value, ``design_matrix @ coef`` summed term by term.
+
+    Elementwise, so it fuses with the monomials into one kernel; a matrix-vector product with the
+    design matrix is a separate library call per evaluation, and inside an ODE right-hand side,
+    the pitch trim's Newton loop and their derivatives that was several calls per Runge-Kutta
+    stage (the glide's constraint evaluation 1.0 -> 0.4 ms, benchmarks/README.md, solver speed).
+    """
+    total = jnp.zeros_like(xs[0])
+    for k, col in enumerate(_monomials(jnp, basis, xs)):
+        total = total + coef[k] * col
+    return total
 
 
 class PolynomialAeroModel(AbstractAeroModel):
@@ -118,10 +137,9 @@ class PolynomialAeroModel(AbstractAeroModel):
     ) -> AeroCoefficients:
         """Coefficients with the paper's input units: Mach [-], alpha [deg], elevator [deg], H [km]."""
         args = (mach, alpha_deg, elevator_deg, altitude_km)
-        cl = design_matrix(self.basis_cl, *args) @ self.coef_cl
-        cd = design_matrix(self.basis_cd, *args) @ self.coef_cd
-        cm = design_matrix(self.basis_cm, *args) @ self.coef_cm
-        return AeroCoefficients(CL=cl, CD=cd, Cm=cm)
+        xs = jnp.broadcast_arrays(*(jnp.asarray(v, dtype=jnp.result_type(v, float)) for v in args))
+        return AeroCoefficients(CL=_polynomial(self.basis_cl, self.coef_cl, xs), CD=_polynomial(self.basis_cd, self.coef_cd, xs),
+                                Cm=_polynomial(self.basis_cm, self.coef_cm, xs))
 
     def coefficients(self, mach, alpha, elevator, altitude) -> AeroCoefficients:
         """Coefficients at Mach [-], alpha [rad], elevator [rad], altitude [m]."""
