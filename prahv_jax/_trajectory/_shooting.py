@@ -60,6 +60,13 @@ def _bound_rows(variables) -> list[tuple[int, float, float]]:
     return rows
 
 
+def _congruence_sum(t: Float[Array, "seg a d p"], w: Float[Array, "seg a d d"]) -> Float[Array, "seg p p"]:
+    """``sum_a t_a^T w_a t_a`` per segment: small products, then one contraction over (a, d)
+    (a three-operand einsum was 2x slower)."""
+    m = jnp.einsum("sade,saeq->sadq", w, t).reshape(t.shape[0], -1, t.shape[-1])
+    return jax.lax.dot_general(t.reshape(m.shape), m, (((1,), (1,)), ((0,), (0,))))
+
+
 class ShootingTranscription(eqx.Module):
     """Multiple-shooting transcription of an `OptimalControlProblem` (sizes static).
 
@@ -295,10 +302,10 @@ class ShootingTranscription(eqx.Module):
         n_x, n_u = self.n_x, self.n_u
         return xi[0], xi[1 : 1 + n_x], xi[1 + n_x : 1 + n_x + n_u], xi[1 + n_x + n_u :]
 
-    def _stage_rates(self, xi):
-        """The normalised field ``t_f / N * rates`` as a function of ``xi = [t, x, u, p, t_f / N]`` (SI)."""
-        t, x, u, par = self._split_inputs(xi[:-1])
-        return xi[-1] * self._rates(t, x, u, par)
+    def _rates_of_inputs(self, xi):
+        """`_rates` as a function of ``xi = [t, x, u, p]`` (SI)."""
+        t, x, u, par = self._split_inputs(xi)
+        return self._rates(t, x, u, par)
 
     def _path_of_inputs(self, xi):
         """`path_values` as a function of ``xi = [t, x, u, p]`` (SI)."""
@@ -357,8 +364,11 @@ class ShootingTranscription(eqx.Module):
         per_step = jax.vmap(inputs, in_axes=(None, 0, 0, None))
         xi_g, q_g = jax.vmap(per_step, in_axes=(0, None, 0, 0))(ks, step_tau, ys, w)
         xi_g, q_g = xi_g[..., :-1], q_g[..., :-1, :]  # the path constraints take [t, x, u, p]
-        # 2. batched Jacobians of the field and the path constraints in their arguments
-        _, jf = jax.vmap(lambda x: value_and_jacobian(self._stage_rates, x))(xi_s.reshape(-1, xi_s.shape[-1]))
+        # 2. batched Jacobians of the field and the path constraints in their arguments; the
+        # normalised field is s * rates(xi') with the time scale s = t_f / N the last argument
+        xs = xi_s.reshape(-1, xi_s.shape[-1])
+        rf, jr = jax.vmap(lambda x: value_and_jacobian(self._rates_of_inputs, x))(xs[:, :-1])
+        jf = jnp.concatenate([xs[:, -1, None, None] * jr, rf[:, :, None]], axis=-1)
         jf = jf.reshape(xi_s.shape[:-1] + jf.shape[1:])  # (seg, N, S, n_y, d)
         g, jg = jax.vmap(lambda x: value_and_jacobian(self._path_of_inputs, x))(xi_g.reshape(-1, xi_g.shape[-1]))
         g = g.reshape(xi_g.shape[:-1] + g.shape[1:])  # (seg, N, n_path)
@@ -381,13 +391,17 @@ class ShootingTranscription(eqx.Module):
         direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
         direct = direct.at[:, -1].add(w_end)
         kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
-        # 5. Hessian of the weighted outputs: the adjoint-weighted Hessians of every nonlinear evaluation
-        wf = jax.vmap(lambda x, c: weighted_hessian(self._stage_rates, x, c))(xi_s.reshape(-1, xi_s.shape[-1]), kbar.reshape(-1, n_y))
+        # 5. Hessian of the weighted outputs: the adjoint-weighted Hessians of every nonlinear evaluation,
+        # for the field [[s H, grad], [grad^T, 0]] from the weighted Hessian H and gradient of rates(xi')
+        kb = kbar.reshape(-1, n_y)
+        hr = jax.vmap(lambda x, c: weighted_hessian(self._rates_of_inputs, x, c))(xs[:, :-1], kb)
+        gr = jnp.einsum("ko,kod->kd", kb, jr)
+        wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
+                              jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
                                                                                  w_g.reshape(-1, w_g.shape[-1]))
-        wf = wf.reshape(xi_s.shape + xi_s.shape[-1:])
-        wg = wg.reshape(xi_g.shape + xi_g.shape[-1:])
-        hess = jnp.einsum("snidp,snide,snieq->spq", t_s, wf, t_s) + jnp.einsum("sndp,snde,sneq->spq", t_g, wg, t_g)
+        hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
+        hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
 
     # ---- end function --------------------------------------------------------------------
