@@ -11,6 +11,7 @@ No traceback is shown unless ``--debug`` is given.
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import json
 import math
@@ -106,9 +107,41 @@ def _print_human(result: dict) -> None:
             print(f"{key}: {_to_jsonable(value)}")
 
 
+def _exit_without_teardown(status: dict) -> None:
+    """At exit, end the process without the interpreter's teardown when a subcommand asked for it.
+
+    Registered first (so it runs last, after every other exit handler and after Python has joined
+    the threads): freeing JAX's and the libraries' modules one by one took 0.3 s (idle) to 0.7 s
+    (loaded machine) of a ``prahv glide`` that had already printed its result. A subcommand opts
+    in with ``_fast_exit=True`` in its parser defaults; ``status["code"]`` is then its exit status.
+    """
+    if status.get("code") is None:
+        return
+    import logging
+
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be written anyway
+            pass
+    os._exit(status["code"])
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``prahv`` console script; returns the exit status."""
+    status: dict = {}
+    if argv is None:  # the process's own entry point (console script, python -m), not an in-process call
+        atexit.register(_exit_without_teardown, status)
     argv = sys.argv[1:] if argv is None else list(argv)
+    rc = _run(argv, status)
+    if status.pop("fast_exit", False):
+        status["code"] = rc
+    return rc
+
+
+def _run(argv: list[str], status: dict) -> int:
+    """Parse, run the subcommand, print; returns the exit status (``status["fast_exit"]``: see `main`)."""
     debug = "--debug" in argv
     try:
         parser = build_parser()
@@ -126,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         import jax
 
         jax.config.update("jax_enable_x64", not args.float32)
+        status["fast_exit"] = bool(getattr(args, "_fast_exit", False))
         result = args.func(args)
         if result is not None:
             for line in result.get("warnings", []) if isinstance(result, dict) else []:

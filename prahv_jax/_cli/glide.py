@@ -79,7 +79,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", default=None, help="write the trajectory to this NetCDF file")
     add_force_flag(p)
     add_json_flag(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, _fast_exit=True)  # no interpreter teardown at exit (prahv_jax.cli: 0.3 s)
 
 
 class _Clock:
@@ -142,6 +142,18 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
+def _program_hint(args) -> str:
+    """What shapes this command's compiled programs, for `ProgramCache.prefetch`.
+
+    Every option but the outputs and the values that are mere inputs of the programs (the case's
+    end states, mass, reference area; of the limits only whether they are set).
+    """
+    skip = {"func", "json", "force", "debug", "verbose", "plot", "out", "case", "mass_kg", "s_ref_m2"}
+    items = {k: v for k, v in vars(args).items() if k not in skip and not k.startswith("_")}
+    items.update(qmax_w_m2=args.qmax_w_m2 is not None, elevator_limit_deg=args.elevator_limit_deg is not None)
+    return "prahv glide " + repr(sorted(items.items()))
+
+
 def _stage(message: str) -> None:
     print(f"prahv glide: {message}", file=sys.stderr, flush=True)
 
@@ -186,6 +198,7 @@ def run(args) -> dict:
     from .._trajectory._compile_cache import ProgramCache, enable_compilation_cache
 
     programs = ProgramCache(enable_compilation_cache())  # first: the eager operations below are cached too
+    programs.prefetch(_program_hint(args))  # the last run's executables load on a thread while the imports below run
     from .._envelope import trajectory_excursions
     from .._model_resolver import aero_model_by_name
     from .._trajectory._glide import solution_summary, solve_glide

@@ -8,27 +8,42 @@ shorter. Three layers keep repeated structures cheap, none of them hidden global
   a homotopy or a sweep that passes the same object re-solves one structure with new arrays --
   compiled once. Its owner decides its lifetime (`solve_by_continuation` makes one per call
   unless given one);
-* on disk, serialised programs (`jax.export`): a `ProgramCache(folder)` keeps the traced and
-  lowered solver of every structure under ``folder/prahv_programs``, so a structure seen before
-  (in another process) is deserialised instead of traced again;
+* on disk, under ``folder/prahv_programs`` of a `ProgramCache(folder)`, two files per structure:
+  the compiled executable itself (``.xlaexe``, `jax.experimental.serialize_executable`; loaded
+  without tracing, lowering or an XLA cache look-up: the fast path of a warm process) and the
+  traced and lowered program (``.jaxexport``, `jax.export`; portable, the fallback when the
+  executable is missing or was built on another machine: it is lowered and compiled, which JAX's
+  persistent cache makes a disk read);
 * JAX's persistent compilation cache (the XLA compile of a program seen before is read from
   disk) is JAX's global setting: an *application* turns it on explicitly with
   `enable_compilation_cache` (the CLI, ``prahv reproduce``, benchmarks); library code never
   does. The one documented cache-root setting is ``$PRAHV_CACHE_DIR`` (`cache_root`): JAX's
   cache and the program store live in ``cache_root()/jax``.
 
+A command that knows what it is about to run can name it (`ProgramCache.prefetch` with a hint,
+e.g. the CLI's subcommand and options): the executables the same hint used last time are then
+deserialised on a background thread (XLA releases the GIL) while the command imports and builds
+its problem, and `ProgramCache.compiled` takes them when their key comes up.
+
 The disk key hashes everything the program depends on that is not an input
   array: the static part of the transcription and the solver options (their reprs), the input
   shapes and dtypes, the x64 flag and backend, the versions of jax, jaxlib, diffrax and equinox,
-  and the source of this package (any code change invalidates every entry). A missing, stale or
-  unreadable entry is simply rebuilt; entries are written atomically.
+  and the source of this package (any code change invalidates every entry); an executable's
+  file name adds the machine (backend platform and version, device kind, the CPU's model and
+  feature flags). A missing, stale or unreadable entry is simply rebuilt; entries are written
+  atomically. Executables are Python pickles (as JAX's own `serialize_executable` is): the cache
+  folder must be as trusted as the code, as JAX's persistent cache is.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
 import hashlib
+import json
 import os
+import pickle
+import threading
 from pathlib import Path
 
 import jax
@@ -38,6 +53,8 @@ from .._atomic import atomic_write_bytes
 from .._cache_root import cache_root
 
 _PROGRAMS_SUBDIR = "prahv_programs"
+_HINTS_SUBDIR = "hints"
+_EXECUTABLE_FORMAT = 1
 
 
 def compilation_cache_dir() -> str:
@@ -75,14 +92,20 @@ def enable_compilation_cache(path: str | None = None) -> str:
 
 @functools.lru_cache(maxsize=1)
 def _environment_fingerprint() -> str:
-    """Hash of this package's source and the versions of the libraries the programs come from."""
-    import diffrax
-    import equinox
-    import jaxlib
+    """Hash of this package's source and the versions of the libraries the programs come from.
+
+    The versions are read from the installed distributions, not from the modules, so that
+    computing it imports nothing (`ProgramCache.prefetch` runs before the solver's imports).
+    """
+    from importlib import metadata
 
     h = hashlib.sha256()
-    for mod in (jax, jaxlib, diffrax, equinox):
-        h.update(f"{mod.__name__}={getattr(mod, '__version__', '?')};".encode())
+    for name in ("jax", "jaxlib", "diffrax", "equinox"):
+        try:
+            version = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            version = "?"
+        h.update(f"{name}={version};".encode())
     root = Path(__file__).resolve().parents[1]
     for f in sorted(root.rglob("*.py")):
         h.update(str(f.relative_to(root)).encode())
@@ -99,6 +122,88 @@ def _program_key(static, options, treedef, leaves) -> str:
         h.update(f"{np.shape(x)}{np.dtype(x.dtype).str};".encode())
     h.update(f"x64={jax.config.jax_enable_x64};{jax.default_backend()}".encode())
     return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def _machine_fingerprint() -> str:
+    """Hash of what a compiled executable depends on beyond its program: backend, device, host CPU."""
+    device = jax.devices()[0]
+    h = hashlib.sha256(f"{device.platform};{device.device_kind};{device.client.platform_version};".encode())
+    try:
+        with open("/proc/cpuinfo") as f:  # the CPU model and feature flags XLA compiled for
+            lines = [ln for ln in f if ln.startswith(("model name", "flags"))][:2]
+        h.update("".join(lines).encode())
+    except OSError:
+        import platform
+
+        h.update(f"{platform.machine()};{platform.processor()}".encode())
+    return h.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=1)
+def _initialize_lapack() -> None:
+    """Give the CPU backend's LAPACK kernels their function pointers (once per process).
+
+    JAX does it when it first lowers a linear-algebra operation; a deserialised executable is
+    never lowered, and running one that calls LAPACK before that crashes the process. Lowering
+    one small Cholesky (no compile) does it through the public API.
+    """
+    import jax.numpy as jnp
+
+    jax.jit(jnp.linalg.cholesky).lower(jax.ShapeDtypeStruct((2, 2), jnp.float32))
+
+
+def _read_executable(file: Path):
+    """The compiled program serialised in `file`, loaded, or None (missing, stale or unreadable)."""
+    from jax.experimental import serialize_executable
+
+    try:
+        blob = file.read_bytes()
+    except OSError:
+        return None
+    try:
+        fmt, payload, in_tree, out_tree = pickle.loads(blob)
+        if fmt != _EXECUTABLE_FORMAT:
+            return None
+        compiled = serialize_executable.deserialize_and_load(payload, in_tree, out_tree)
+    except Exception:  # damaged, or from another jaxlib: rebuilt by the caller
+        return None
+    _initialize_lapack()
+    return compiled
+
+
+def _compile_serialisable(exported, leaves, key: str):
+    """Compile an exported program so that the result can be serialised (`_write_executable`).
+
+    An executable that JAX's persistent cache *loaded* serialises without its machine code (its
+    reload fails with "Function ... not found"), so the compile must be a fresh one: the program
+    is compiled under a name of its own (``prahv_<key>``, which enters JAX's cache key) and JAX's
+    persistent entry of that name, if any, is removed first.
+    """
+
+    def call(*args):
+        return exported.call(*args)
+
+    call.__name__ = call.__qualname__ = f"prahv_{key[:32]}"
+    cache_dir = jax.config.jax_compilation_cache_dir
+    if cache_dir:
+        try:
+            for entry in Path(cache_dir).glob(f"jit_{call.__name__}-*"):
+                entry.unlink(missing_ok=True)
+        except OSError:  # a remote or unreadable cache folder: the compile may then be a reload
+            pass
+    return jax.jit(call).lower(*leaves).compile()
+
+
+def _write_executable(file: Path, compiled) -> None:
+    """Serialise a compiled program to `file` (atomically); a program that cannot be serialised is skipped."""
+    from jax.experimental import serialize_executable
+
+    try:
+        payload, in_tree, out_tree = serialize_executable.serialize(compiled)
+        atomic_write_bytes(file, pickle.dumps((_EXECUTABLE_FORMAT, payload, in_tree, out_tree)))
+    except Exception:  # unserialisable or unwritable: the next run lowers the exported program instead
+        pass
 
 
 class ProgramCache:
@@ -119,6 +224,11 @@ class ProgramCache:
         self.folder = None if folder is None else Path(folder)
         self.max_entries = int(max_entries)
         self._compiled: dict = {}
+        self._prefetched: dict[str, concurrent.futures.Future] = {}
+        self._hint_file: Path | None = None
+        self._hint_keys: list[str] = []  # the keys recorded under the hint by the previous run
+        self._used_keys: list[str] = []  # the keys this object has used since `prefetch`
+        self._lock = threading.Lock()
 
     def __len__(self) -> int:
         return len(self._compiled)
@@ -132,6 +242,66 @@ class ProgramCache:
         except ImportError:
             return None
         return self.folder / _PROGRAMS_SUBDIR
+
+    def _executable_file(self, key: str) -> Path:
+        return self._store() / f"{key}-{_machine_fingerprint()}.xlaexe"
+
+    def prefetch(self, hint: str) -> None:
+        """Start loading, on a background thread, the executables a previous run with this `hint` used.
+
+        A command that knows what it will run names it (the CLI: the subcommand and the options
+        that shape its programs); while the caller goes on (imports, building the problem), the
+        executables recorded under the hint last time are deserialised in that order, and
+        `compiled` takes each when its key comes up. The keys this object then uses are recorded
+        under the hint for the next run. A recorded key that does not come up costs only its
+        background load; without a store (no folder) this does nothing.
+
+        Args:
+            hint: names what the caller is about to run (any string) [-].
+        """
+        store = self._store()
+        if store is None:
+            return
+        self._hint_file = store / _HINTS_SUBDIR / (hashlib.sha256(f"{_environment_fingerprint()};{hint}".encode()).hexdigest() + ".json")
+        try:
+            self._hint_keys = [str(k) for k in json.loads(self._hint_file.read_text())]
+        except (OSError, ValueError, TypeError):
+            self._hint_keys = []
+        files = [(k, self._executable_file(k)) for k in self._hint_keys]  # jax.devices() here, on the caller's thread
+        files = [(k, f) for k, f in files if f.exists()]
+        if not files:
+            return
+        pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="prahv-prefetch")
+        with self._lock:
+            for key, file in files:
+                self._prefetched[key] = pool.submit(_read_executable, file)
+        pool.shutdown(wait=False)  # the submitted loads still run; the thread ends after the last
+
+    def _record(self, key: str) -> None:
+        """Note that `key` was used; rewrite the hint's record when this run departs from it."""
+        if self._hint_file is None or key in self._used_keys:
+            return
+        self._used_keys.append(key)
+        if self._hint_keys[: len(self._used_keys)] != self._used_keys:
+            try:
+                atomic_write_bytes(self._hint_file, json.dumps(self._used_keys).encode())
+                self._hint_keys = list(self._used_keys)
+            except Exception:  # an unwritable cache costs the next run its prefetch, nothing else
+                pass
+
+    def _load_or_compile(self, run_flat, leaves, key: str):
+        """The compiled program of disk key `key`: prefetched, deserialised, or lowered and compiled."""
+        with self._lock:
+            future = self._prefetched.pop(key, None)
+        compiled = None if future is None else future.result()
+        if compiled is None:
+            compiled = _read_executable(self._executable_file(key))
+        if compiled is None:
+            exported = self._exported_program(run_flat, leaves, key)
+            compiled = _compile_serialisable(exported, leaves, key)
+            _write_executable(self._executable_file(key), compiled)
+        self._record(key)
+        return compiled
 
     def _exported_program(self, run_flat, leaves, key: str):
         """The `jax.export.Exported` of ``run_flat(*leaves)``: deserialised from the store when it holds it."""
@@ -178,8 +348,7 @@ class ProgramCache:
             if len(self._compiled) >= self.max_entries:
                 self._compiled.pop(next(iter(self._compiled)))
             if self._store() is not None:
-                exported = self._exported_program(run_flat, leaves, _program_key(static, options, treedef, leaves))
-                self._compiled[key] = jax.jit(exported.call).lower(*leaves).compile()
+                self._compiled[key] = self._load_or_compile(run_flat, leaves, _program_key(static, options, treedef, leaves))
             else:
                 self._compiled[key] = jax.jit(run_flat).lower(*leaves).compile()
         compiled = self._compiled[key]

@@ -217,7 +217,7 @@ def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn
         return jnp.zeros((), z.dtype), jnp.zeros((n_eq,), z.dtype), jnp.zeros((n_ineq,), z.dtype)
 
     shapes = jax.eval_shape(lambda z0, lam0, mu0: options.init(stand_in, z0, lam0, mu0), *start)
-    leaves = [jnp.zeros(a.shape, a.dtype) for a in jax.tree_util.tree_leaves(shapes)]
+    leaves = [np.zeros(a.shape, a.dtype) for a in jax.tree_util.tree_leaves(shapes)]  # host zeros: no eager programs
 
     def parts(d):
         t = eqx.combine(d, static)
