@@ -19,23 +19,33 @@ the steps a `jax.lax.scan`, which also gives reverse-mode derivatives where a ca
 
 from __future__ import annotations
 
+import functools
 from typing import Callable
 
-import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-_TABLEAU = diffrax.Tsit5.tableau
-_N_STAGES = len(_TABLEAU.a_lower) + 1  # 7 with the FSAL stage, whose weight in b is 0
-# stages actually evaluated per step: Tsit5's last stage only feeds the error estimate
-_N_EVAL = _N_STAGES - 1
-assert float(_TABLEAU.b_sol[-1]) == 0.0
-_A = np.zeros((_N_EVAL, _N_EVAL))
-for _i, _row in enumerate(_TABLEAU.a_lower[: _N_EVAL - 1]):
-    _A[_i + 1, : len(_row)] = _row
-_C = np.concatenate([[0.0], np.asarray(_TABLEAU.c[: _N_EVAL - 1], float)])
-_B = np.asarray(_TABLEAU.b_sol[:_N_EVAL], float)
+
+@functools.lru_cache(maxsize=1)
+def _tsit5_coefficients() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, c, b) of the stages Tsit5 evaluates per step, from diffrax's tableau [-].
+
+    Tsit5's seventh (FSAL) stage only feeds the error estimate (its weight in b is 0), so six
+    stages are evaluated. diffrax is imported here, on first use, not with the module: a warm
+    ``prahv glide`` loads its compiled programs and never traces this (diffrax's import is 0.3 s).
+    """
+    import diffrax
+
+    tableau = diffrax.Tsit5.tableau
+    n_eval = len(tableau.a_lower)  # 7 stages with the FSAL one, less that one
+    assert float(tableau.b_sol[-1]) == 0.0
+    a = np.zeros((n_eval, n_eval))
+    for i, row in enumerate(tableau.a_lower[: n_eval - 1]):
+        a[i + 1, : len(row)] = row
+    c = np.concatenate([[0.0], np.asarray(tableau.c[: n_eval - 1], float)])
+    b = np.asarray(tableau.b_sol[:n_eval], float)
+    return a, c, b
 
 
 def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool = False):
@@ -59,18 +69,19 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
     leaves = jax.tree_util.tree_leaves(y0)
     dtype = jnp.result_type(*leaves) if leaves else jnp.result_type(float)
     dt = 1.0 / n_steps
-    a, c, b = (jnp.asarray(x, dtype) for x in (_A, _C, _B))
+    a, c, b = (jnp.asarray(x, dtype) for x in _tsit5_coefficients())
+    n_eval = len(b)
     tmap = jax.tree_util.tree_map
 
     def step(y, t0):
-        ks0 = tmap(lambda x: jnp.zeros((_N_EVAL,) + x.shape, x.dtype), y)
+        ks0 = tmap(lambda x: jnp.zeros((n_eval,) + x.shape, x.dtype), y)
 
         def stage(i, ks):
             yi = tmap(lambda x, k: x + jnp.tensordot(a[i], k, 1) * dt, y, ks)
             fi = field(t0 + c[i] * dt, yi, None)
             return tmap(lambda k, f: k.at[i].set(f), ks, fi)
 
-        ks = jax.lax.fori_loop(0, _N_EVAL, stage, ks0)
+        ks = jax.lax.fori_loop(0, n_eval, stage, ks0)
         y1 = tmap(lambda x, k: x + jnp.tensordot(b, k, 1) * dt, y, ks)
         return y1, y1
 

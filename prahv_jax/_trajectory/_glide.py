@@ -126,9 +126,9 @@ def solve_glide(
     if warm_start is not None:
         if np.shape(warm_start.z) != (tr.n_variables,) or np.shape(warm_start.lam) != (tr.n_eq,):
             raise PrahvInputError("warm_start must come from a problem with the same segments, nodes and steps")
-        z0, lam0 = jnp.asarray(warm_start.z), jnp.asarray(warm_start.lam)
+        z0, lam0 = jax.device_put(warm_start.z), jax.device_put(warm_start.lam)  # device_put: no eager program (jnp.asarray compiles one)
         if np.shape(warm_start.mu) == (tr.n_ineq,):
-            mu0 = jnp.asarray(warm_start.mu)
+            mu0 = jax.device_put(warm_start.mu)
             options = options or SolverOptions(barrier_init=1e-4)
         else:  # another constraint set (e.g. a heating limit added): reuse the primal point only
             mu0 = None
@@ -136,7 +136,7 @@ def solve_glide(
     elif start is not None:
         if np.shape(start) != (tr.n_variables,):
             raise PrahvInputError(f"start must have the transcription's {tr.n_variables} variables, got shape {np.shape(start)}")
-        z0, lam0, mu0 = jnp.asarray(start), None, None
+        z0, lam0, mu0 = jax.device_put(np.asarray(start)), None, None
         options = options or SolverOptions()
     else:
         z0, lam0, mu0 = tr.initial_guess(tf=initial_tf), None, None
@@ -243,13 +243,13 @@ def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn
                 "complementarity": st.complementarity, "barrier": st.tau, "restoration": st.restoration, "done": done}
         return jax.tree_util.tree_leaves(st), info, out
 
-    args = (dyn, *start, leaves, jnp.asarray(True))
+    args = (dyn, *start, leaves, np.asarray(True))  # host values: jnp.asarray would compile an eager program
     compiled = programs.compiled(run, ("glide-rounds", static), (options, every), args)
     t1 = time.perf_counter()
-    first = jnp.asarray(True)
+    first = np.asarray(True)
     while True:
         leaves, info, out = compiled(dyn, *start, leaves, first)
-        first = jnp.asarray(False)
+        first = np.asarray(False)
         info = {k: v.item() for k, v in jax.device_get(info).items()}
         progress({**info, "seconds": time.perf_counter() - t1})
         if info["done"]:

@@ -280,7 +280,7 @@ def resimulate(transcription, z: Float[Array, " n"] | None = None, *, rtol: floa
         if z is None:
             raise ValueError("resimulate needs z or trajectory")
         trajectory = trajectory_of(tr, z)
-    traj = {k: jnp.asarray(trajectory[k]) for k in _TRAJECTORY_KEYS}
+    traj = {k: jax.device_put(trajectory[k]) for k in _TRAJECTORY_KEYS}  # not jnp.asarray: no eager program per array
     tra = tr.with_array_boundary()
     opts = dict(rtol=float(rtol), atol=float(atol), n_out=int(n_out))
     if programs is None:
