@@ -168,7 +168,10 @@ def _read_executable(file: Path):
         compiled = serialize_executable.deserialize_and_load(payload, in_tree, out_tree)
     except Exception:  # damaged, or from another jaxlib: rebuilt by the caller
         return None
-    _initialize_lapack()
+    try:
+        _initialize_lapack()
+    except Exception:  # never run an executable whose LAPACK calls could crash: rebuilt (lowering initialises)
+        return None
     return compiled
 
 
