@@ -13,9 +13,10 @@ Usage::
     python benchmarks/glide_cli.py [--model paper] [--case "B(30,10-5,5)"] [--runs 3] [--fresh] [-- extra glide options]
 
 Prints one JSON line per run: ``run``, ``wall_s``, ``cpu_s``, ``load_average`` (1 min, at the start), ``exit``,
-``converged``, ``path_length_m``, ``panel_resim_path_length_m`` (panel only) and ``timings`` (the command's
+``converged``, ``path_length_m``, ``panel_resim_path_length_m`` (panel only), ``timings`` (the command's
 stages: start-up, imports, model, problem, solve and verification with the solver's load/compile and run
-and the re-simulation, panel check, report; wall and CPU seconds).
+and the re-simulation, panel check, report; wall and CPU seconds; the CPU of a stage includes the
+program-prefetch thread's) and ``versions`` (jax, jaxlib, numpy, ml_dtypes).
 """
 
 from __future__ import annotations
@@ -49,6 +50,19 @@ def _run_once(cmd: list[str], env: dict) -> dict:
             "stderr_tail": proc.stderr.strip().splitlines()[-3:] if proc.returncode else None}
 
 
+def _versions() -> dict:
+    """Installed versions of what the start-up time depends on (ml_dtypes: see the README's glide_cli section)."""
+    from importlib import metadata
+
+    out = {}
+    for name in ("jax", "jaxlib", "numpy", "ml_dtypes"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default="paper")
@@ -63,9 +77,10 @@ def main() -> None:
         tmp = tempfile.TemporaryDirectory(prefix="prahv-glide-cli-")
         env["PRAHV_CACHE_DIR"] = tmp.name
     cmd = [sys.executable, "-m", "prahv_jax.cli", "glide", "--model", args.model, "--case", args.case, "--json", *args.extra]
+    versions = _versions()
     for i in range(args.runs):
         print(json.dumps({"run": i + 1, "model": args.model, "case": args.case, "fresh_cache": bool(args.fresh and i == 0),
-                          **_run_once(cmd, env)}), flush=True)
+                          **_run_once(cmd, env), "versions": versions}), flush=True)
     if tmp is not None:
         tmp.cleanup()
 

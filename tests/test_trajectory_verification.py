@@ -84,5 +84,7 @@ def test_rounds_solve_equals_one_program_solve():
     assert one.converged and rounds.converged
     assert rounds.iterations == one.iterations
     np.testing.assert_allclose(rounds.z, one.z, rtol=1e-9, atol=1e-12)
-    assert [s["iteration"] for s in seen[:-1]] == list(range(7, 7 * len(seen[:-1]) + 1, 7))
-    assert seen[-1]["done"] and seen[-1]["violation"] <= 1e-6
+    # the first round runs progress_every iterations, later ones are sized by the measured rate
+    its = [s["iteration"] for s in seen]
+    assert its[0] == 7 and its == sorted(its) and len(set(its[:-1])) == len(its) - 1
+    assert seen[-1]["done"] and seen[-1]["violation"] <= 1e-6 and not any(s["done"] for s in seen[:-1])

@@ -102,14 +102,16 @@ def solve_glide(
         programs: the `ProgramCache` to compile into and reuse (pass one object to every solve of
             a sweep or homotopy); None compiles for this call only.
         progress: None (the whole solve is one compiled program), or a function called on the
-            host after every `progress_every` iterations with a dict: ``iteration``,
+            host after every round of iterations with a dict: ``iteration``,
             ``violation`` (scaled constraint violation at the current iterate [-]),
             ``dual_error`` [-], ``complementarity`` [-], ``barrier`` [-], ``restoration``
             (bool), ``done`` (bool), ``seconds`` (wall time of the solve so far [s]). The solve is
-            then three compiled programs (start, `progress_every` iterations, finish) run by a host
-            loop -- the same iterates as the one-program solve; no host callback is compiled in,
-            so all three stay serialisable and persistently cached.
-        progress_every: iterations per host round trip with `progress` [-].
+            then one compiled program of a round (start, up to a given number of iterations,
+            finish) run by a host loop -- the same iterates as the one-program solve; no host
+            callback is compiled in, so it stays serialisable and persistently cached.
+        progress_every: iterations of the first round with `progress`; later rounds are sized
+            to last about `ROUND_SECONDS` each (the round size is an input of the program, not
+            part of its structure) [-].
 
     Returns:
         A `GlideSolution`; ``converged`` is True only if the stopping criteria hold.
@@ -193,16 +195,23 @@ def solve_glide(
     )
 
 
+ROUND_SECONDS = 0.5
+"""Target wall time of a round of interior-point iterations between progress reports [s]."""
+
+
 def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn, start, *, tr_sizes: tuple[int, int],
                      progress, every: int):
-    """The interior-point solve as a host loop over one compiled program of `every` iterations.
+    """The interior-point solve as a host loop over one compiled program of up to ``n`` iterations.
 
     The program (compiled once per structure through `programs`) runs the solver Module's own
-    pieces: `InteriorPoint.init` on the first call, then up to `every` `InteriorPoint.step` calls
-    while `InteriorPoint.terminate` says go on (the while loop of `InteriorPoint.solve`, cut into
-    rounds), then `InteriorPoint.postprocess` and the dense trajectory of the current iterate (the
-    outputs of `solver_program`; those of the last round are returned). The solver state crosses the host as its flat leaves; `progress` gets the
-    iteration summary after every round. ``tr_sizes``: the transcription's (n_eq, n_ineq).
+    pieces: `InteriorPoint.init` on the first call, then up to ``n`` (an input) `InteriorPoint.step`
+    calls while `InteriorPoint.terminate` says go on (the while loop of `InteriorPoint.solve`, cut
+    into rounds), and once done `InteriorPoint.postprocess` and the dense trajectory (the outputs
+    of `solver_program`, returned from the last round; earlier rounds skip them). The solver state
+    crosses the host as its flat leaves; `progress` gets the iteration summary after every round.
+    The first round runs `every` iterations, later ones as many as take about `ROUND_SECONDS` at
+    the rate measured so far (few host round trips when iterations are fast, a progress line
+    every half second when they are slow). ``tr_sizes``: the transcription's (n_eq, n_ineq).
 
     Returns:
         ``((result leaves, trajectory), t_compiled, t_done)`` with ``perf_counter`` times.
@@ -230,30 +239,37 @@ def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn
         res = options.postprocess(st)
         return result_leaves(res), t.trajectory(res.z)
 
-    def run(d, z0, lam0, mu0, leaves, first):
+    def run(d, z0, lam0, mu0, leaves, first, n):
         t, values, ders = parts(d)
         treedef = jax.tree_util.tree_structure(jax.eval_shape(lambda: options.init(stand_in, z0, lam0, mu0)))
         # the start (one evaluation of the problem) only on the first round
         st = jax.lax.cond(first, lambda: init(d, z0, lam0, mu0), lambda: jax.tree_util.tree_unflatten(treedef, leaves))
-        st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < every),
-                                   lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0)))
+        st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < n),
+                                   lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0, n.dtype)))
         done = options.terminate(st)[0]
-        out = finish(t, st)  # every round: one fixed-step pass, small beside `every` Newton iterations
+        blank = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), jax.eval_shape(lambda: finish(t, st)))
+        out = jax.lax.cond(done, lambda: finish(t, st), lambda: blank)  # the result, once: on the last round
         info = {"iteration": st.iteration, "violation": st.violation, "dual_error": st.dual_error,
                 "complementarity": st.complementarity, "barrier": st.tau, "restoration": st.restoration, "done": done}
         return jax.tree_util.tree_leaves(st), info, out
 
-    args = (dyn, *start, leaves, np.asarray(True))  # host values: jnp.asarray would compile an eager program
-    compiled = programs.compiled(run, ("glide-rounds", static), (options, every), args)
+    # host values (np.asarray): jnp.asarray would compile an eager program per value
+    args = (dyn, *start, leaves, np.asarray(True), np.asarray(every, np.int32))
+    compiled = programs.compiled(run, ("glide-rounds", static), options, args)
     t1 = time.perf_counter()
-    first = np.asarray(True)
+    first, n, iteration = np.asarray(True), every, 0
     while True:
-        leaves, info, out = compiled(dyn, *start, leaves, first)
+        t_round = time.perf_counter()
+        leaves, info, out = compiled(dyn, *start, leaves, first, np.asarray(n, np.int32))
         first = np.asarray(False)
         info = {k: v.item() for k, v in jax.device_get(info).items()}
-        progress({**info, "seconds": time.perf_counter() - t1})
+        now = time.perf_counter()
+        progress({**info, "seconds": now - t1})
         if info["done"]:
             break
+        # the next round: about ROUND_SECONDS at this round's rate per iteration
+        per_iteration = (now - t_round) / max(info["iteration"] - iteration, 1)
+        n, iteration = int(min(max(ROUND_SECONDS / per_iteration, 1), options.max_iterations)), info["iteration"]
     out = jax.block_until_ready(out)
     return out, t1, time.perf_counter()
 
