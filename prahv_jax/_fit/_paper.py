@@ -6,7 +6,8 @@ the paper's data set: Mach 2-20, alpha -10..10 deg, elevator -20..20 deg, altitu
 
 from __future__ import annotations
 
-import jax.numpy as jnp
+import jax
+import numpy as np
 
 from .. import constants as c
 from .. import units
@@ -73,9 +74,9 @@ def paper_model() -> PolynomialAeroModel:
         basis_cl=PAPER_BASIS_CL,
         basis_cd=PAPER_BASIS_CD,
         basis_cm=PAPER_BASIS_CM,
-        coef_cl=jnp.asarray(PAPER_COEF_A),
-        coef_cd=jnp.asarray(PAPER_COEF_B),
-        coef_cm=jnp.asarray(PAPER_COEF_C),
+        coef_cl=jax.device_put(np.asarray(PAPER_COEF_A)),  # device_put: jnp.asarray would compile an eager program
+        coef_cd=jax.device_put(np.asarray(PAPER_COEF_B)),
+        coef_cm=jax.device_put(np.asarray(PAPER_COEF_C)),
         s_ref=c.PAPER_S_REF_M2,
         l_ref=c.PAPER_L_REF_M,
         valid=PAPER_ENVELOPE,

@@ -189,8 +189,9 @@ class OptimalControlProblem(eqx.Module):
         return tuple(range(len(self.states))) if self.initial_fixed is None else tuple(self.initial_fixed)
 
     def _dummy(self):
+        # shapes only (for eval_shape): no arrays, so no eager programs
         dt = jnp.result_type(float)
-        return (jnp.zeros((), dt), jnp.zeros(self.n_states, dt), jnp.zeros(self.n_controls, dt), jnp.zeros(self.n_parameters, dt))
+        return tuple(jax.ShapeDtypeStruct(shape, dt) for shape in ((), (self.n_states,), (self.n_controls,), (self.n_parameters,)))
 
     @property
     def n_path(self) -> int:

@@ -158,8 +158,9 @@ class ShootingTranscription(eqx.Module):
         return nodes, u, z[self._off_p : self._off_p + self.n_p], z[-1]
 
     def pack(self, nodes, controls, parameters, tf) -> Float[Array, " n"]:
-        """Inverse of `split` (scaled values)."""
-        return jnp.concatenate([jnp.ravel(nodes), jnp.ravel(controls), jnp.ravel(parameters), jnp.reshape(tf, (1,))])
+        """Inverse of `split` (scaled values); NumPy arrays in, a NumPy array out."""
+        xp = np if all(isinstance(a, np.ndarray) for a in (nodes, controls, parameters, tf)) else jnp
+        return xp.concatenate([xp.ravel(nodes), xp.ravel(controls), xp.ravel(parameters), xp.reshape(tf, (1,))])
 
     def local_maps(self) -> np.ndarray:
         """Fixed linear maps ``A_k`` (N, n_local, n) with ``w_k = A_k z``."""
@@ -548,7 +549,8 @@ class ShootingTranscription(eqx.Module):
         ctrl = np.stack([np.interp(s_ctrl, tg, us[:, j]) for j in range(self.n_u)], 0) / p_.control_scale[:, None]
         par = np.zeros(self.n_p) if guess.parameters is None else np.asarray(guess.parameters, float).reshape(self.n_p)
         par = par / (p_.parameter_scale if self.n_p else 1.0)
-        return self.pack(jnp.asarray(nodes), jnp.asarray(ctrl), jnp.asarray(par), jnp.asarray(tf / p_.final_time.scale))
+        # packed on the host, moved once: eager jnp operations would each compile a program
+        return jax.device_put(self.pack(nodes, ctrl, par, np.asarray(tf / p_.final_time.scale)))
 
     def trajectory(self, z: Float[Array, " n"]) -> dict:
         """Dense trajectory of z (SI): ``time`` (N, n_steps+1) [s], ``states`` (N, n_steps+1, n_x),
