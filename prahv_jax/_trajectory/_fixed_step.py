@@ -19,29 +19,43 @@ the steps a `jax.lax.scan`, which also gives reverse-mode derivatives where a ca
 
 from __future__ import annotations
 
+import functools
 from typing import Callable
 
-import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._custom_types import Array, Float
 
-_TABLEAU = diffrax.Tsit5.tableau
-_N_STAGES = len(_TABLEAU.a_lower) + 1  # 7 with the FSAL stage, whose weight in b is 0
-# stages actually evaluated per step: Tsit5's last stage only feeds the error estimate
-_N_EVAL = _N_STAGES - 1
-assert float(_TABLEAU.b_sol[-1]) == 0.0
-_A = np.zeros((_N_EVAL, _N_EVAL))
-for _i, _row in enumerate(_TABLEAU.a_lower[: _N_EVAL - 1]):
-    _A[_i + 1, : len(_row)] = _row
-_C = np.concatenate([[0.0], np.asarray(_TABLEAU.c[: _N_EVAL - 1], float)])
-_B = np.asarray(_TABLEAU.b_sol[:_N_EVAL], float)
-#: Field evaluations per step.
-N_STAGES = _N_EVAL
-#: Normalised times of the stages within a step [-].
-STAGE_TIMES = _C
+#: Field evaluations per Tsit5 step: its seventh (FSAL) stage only feeds the error estimate.
+N_STAGES = 6
+
+
+@functools.lru_cache(maxsize=1)
+def _tsit5_coefficients() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, c, b) of the stages Tsit5 evaluates per step, from diffrax's tableau [-].
+
+    Tsit5's seventh (FSAL) stage only feeds the error estimate (its weight in b is 0), so six
+    stages are evaluated. diffrax is imported here, on first use, not with the module: a warm
+    ``prahv glide`` loads its compiled programs and never traces this (diffrax's import is 0.3 s).
+    """
+    import diffrax  # lazy: 0.3 s of import that a warm `prahv glide` never needs
+
+    tableau = diffrax.Tsit5.tableau
+    n_eval = len(tableau.a_lower)  # 7 stages with the FSAL one, less that one
+    assert n_eval == N_STAGES and float(tableau.b_sol[-1]) == 0.0
+    a = np.zeros((n_eval, n_eval))
+    for i, row in enumerate(tableau.a_lower[: n_eval - 1]):
+        a[i + 1, : len(row)] = row
+    c = np.concatenate([[0.0], np.asarray(tableau.c[: n_eval - 1], float)])
+    b = np.asarray(tableau.b_sol[:n_eval], float)
+    return a, c, b
+
+
+def stage_times() -> np.ndarray:
+    """Normalised times of the N_STAGES evaluated stages within one step, in [0, 1) [-]."""
+    return _tsit5_coefficients()[1]
 
 
 def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool = False, save_stages: bool = False):
@@ -54,7 +68,7 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
         include_start: also return y0 as the first saved state.
         save_stages: also return the stage states ``Y_{n,i}`` at which the field was evaluated
             (each leaf ``(n_steps, N_STAGES) + shape``; stage i of step n is at time
-            ``(n + STAGE_TIMES[i]) / n_steps``), for `tsit5_tangents` / `tsit5_adjoints`.
+            ``(n + stage_times()[i]) / n_steps``), for `tsit5_tangents` / `tsit5_adjoints`.
 
     Returns:
         The state after every step, each leaf stacked on a new leading axis of length
@@ -69,11 +83,12 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
     leaves = jax.tree_util.tree_leaves(y0)
     dtype = jnp.result_type(*leaves) if leaves else jnp.result_type(float)
     dt = 1.0 / n_steps
-    a, c, b = (jnp.asarray(x, dtype) for x in (_A, _C, _B))
+    a, c, b = (jnp.asarray(x, dtype) for x in _tsit5_coefficients())
+    n_eval = len(b)
     tmap = jax.tree_util.tree_map
 
     def step(y, t0):
-        zeros = tmap(lambda x: jnp.zeros((_N_EVAL,) + x.shape, x.dtype), y)
+        zeros = tmap(lambda x: jnp.zeros((n_eval,) + x.shape, x.dtype), y)
 
         def stage(i, carry):
             ks, stages = carry
@@ -84,7 +99,7 @@ def tsit5_fixed_steps(field: Callable, y0, n_steps: int, *, include_start: bool 
                 stages = tmap(lambda st, x: st.at[i].set(x), stages, yi)
             return ks, stages
 
-        ks, stages = jax.lax.fori_loop(0, _N_EVAL, stage, (zeros, zeros if save_stages else None))
+        ks, stages = jax.lax.fori_loop(0, n_eval, stage, (zeros, zeros if save_stages else None))
         y1 = tmap(lambda x, k: x + jnp.tensordot(b, k, 1) * dt, y, ks)
         return y1, (y1, stages)
 
@@ -120,15 +135,16 @@ def tsit5_tangents(jac: Float[Array, "steps stages m m"], forcing: Float[Array, 
         True
     """
     dt = 1.0 / jac.shape[0]
+    a_tab, _, b_tab = _tsit5_coefficients()
 
     def step(y1, inp):
         jn, fn = inp
         ks, stages = [], []
-        for i in range(_N_EVAL):
-            yi = y1 + dt * sum((_A[i, j] * ks[j] for j in range(i) if _A[i, j] != 0.0), jnp.zeros_like(y1))
+        for i in range(N_STAGES):
+            yi = y1 + dt * sum((a_tab[i, j] * ks[j] for j in range(i) if a_tab[i, j] != 0.0), jnp.zeros_like(y1))
             stages.append(yi)
             ks.append(jn[i] @ yi + fn[i])
-        y_next = y1 + dt * sum((_B[i] * ks[i] for i in range(_N_EVAL) if _B[i] != 0.0), jnp.zeros_like(y1))
+        y_next = y1 + dt * sum((b_tab[i] * ks[i] for i in range(N_STAGES) if b_tab[i] != 0.0), jnp.zeros_like(y1))
         return y_next, (jnp.stack(stages), y_next)
 
     _, (stages, ys) = jax.lax.scan(step, y1_0, (jac, forcing))
@@ -155,21 +171,22 @@ def tsit5_adjoints(jac: Float[Array, "steps stages m m"], direct: Float[Array, "
     Example:
         >>> j = jnp.zeros((2, N_STAGES, 1, 1))  # y' = f(w): y(1) = y0 + sum dt b_i k_i
         >>> kb = tsit5_adjoints(j, jnp.array([[0.0], [1.0]]))
-        >>> bool(jnp.allclose(kb[:, :, 0], 0.5 * jnp.asarray(_B)))
+        >>> bool(jnp.allclose(kb[:, :, 0], 0.5 * jnp.asarray(_tsit5_coefficients()[2])))
         True
     """
     dt = 1.0 / jac.shape[0]
+    a_tab, _, b_tab = _tsit5_coefficients()
 
     def step(ybar_later, inp):
         jn, dn = inp
         ybar = ybar_later + dn
-        kbar = [None] * _N_EVAL
-        ybar_stage = [None] * _N_EVAL
-        for i in reversed(range(_N_EVAL)):
-            acc = _B[i] * ybar
-            for j in range(i + 1, _N_EVAL):
-                if _A[j, i] != 0.0:
-                    acc = acc + _A[j, i] * ybar_stage[j]
+        kbar = [None] * N_STAGES
+        ybar_stage = [None] * N_STAGES
+        for i in reversed(range(N_STAGES)):
+            acc = b_tab[i] * ybar
+            for j in range(i + 1, N_STAGES):
+                if a_tab[j, i] != 0.0:
+                    acc = acc + a_tab[j, i] * ybar_stage[j]
             kbar[i] = dt * acc
             ybar_stage[i] = jn[i].T @ kbar[i]
         return ybar + sum(ybar_stage), jnp.stack(kbar)
