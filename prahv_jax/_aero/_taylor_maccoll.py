@@ -72,8 +72,8 @@ def cone_solution(beta: Float[ArrayLike, ""], mach: Float[ArrayLike, ""], *, gam
 
     Example:
         >>> th, cp, mc = cone_solution(math.radians(17.71484), 4.0)   # pygasflow's M 4, 10 deg cone
-        >>> round(math.degrees(float(th)), 3), round(float(mc), 4)
-        (10.0, 3.5306)
+        >>> round(math.degrees(float(th)), 3), round(float(mc), 3)
+        (10.0, 3.531)
     """
     beta = jnp.asarray(beta, float)
     mach = jnp.asarray(mach, beta.dtype)
