@@ -388,7 +388,7 @@ class ShootingTranscription(eqx.Module):
         jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, -1, nl)], axis=1)
         # 4. adjoints of weights . outs
         w_end = weights[:, :n_y] / out_scale
-        w_g = weights[:, n_y:].reshape(n_seg, n_st, -1)
+        w_g = weights[:, n_y:].reshape(n_seg, n_st, g.shape[-1])  # explicit: n_path may be 0
         direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
         direct = direct.at[:, -1].add(w_end)
         kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
@@ -400,7 +400,7 @@ class ShootingTranscription(eqx.Module):
         wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
                               jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
-                                                                                 w_g.reshape(-1, w_g.shape[-1]))
+                                                                                 w_g.reshape(n_seg * n_st, w_g.shape[-1]))
         hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
         hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
