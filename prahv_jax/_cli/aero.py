@@ -168,7 +168,7 @@ def _friction_model(args):
                             ("--emissivity", args.emissivity)) if v is not None]
     if args.friction_model == "paper":
         if extra:
-            raise PrahvInputError(f"{', '.join(extra)} need --friction-model compressible")
+            raise PrahvInputError(f"{', '.join(extra)} only appl{'ies' if len(extra) == 1 else 'y'} with --friction-model compressible")
         return None
     kw = friction_options(args)
     return FrictionModel(**kw) if kw else FrictionModel(emissivity=c.DEFAULT_EMISSIVITY)
