@@ -30,7 +30,7 @@ def main() -> None:
         "",
         "One row per Mach number of `_prandtl_meyer.prandtl_meyer_fit_machs()` (log(M - 1) uniform, "
         f"{PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE}):",
-        f"the {rows.shape[1] - 1} `_pressure_fit` monomial coefficients of Cp = s F(2 sqrt(1 - s / s_end) - 1) and s_end [-],",
+        f"the {rows.shape[1] - 1} `_pressure_fit` monomial coefficients in v = 2 x - 1 of F in Cp = s F(x), x = s / s_end, and s_end [-],",
         "from `_prandtl_meyer.prandtl_meyer_fit_rows` (gamma = 1.4).",
         '"""',
         "",

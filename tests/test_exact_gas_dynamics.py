@@ -8,7 +8,9 @@ Judged (issue 17): tangent-wedge vs the exact oblique shock to 0.1%, Prandtl-Mey
 tangent-cone vs Taylor-Maccoll to 0.5%, Mach 2-20. The panel methods evaluate a per-condition
 polynomial fit of the exact relations (`_aero._pressure_fit`), so their tolerances follow the fit's
 accuracy: the wedge 1e-5 (measured 3.9e-6; 1.0e-5 before the fit was divided by the hypersonic
-small-disturbance factor), Prandtl-Meyer 1e-5 (stored at 193 Mach numbers and interpolated: measured 6.5e-6, Mach 10); the cone fit is stored offline at 97 Mach numbers and interpolated, held to the 0.5% from 1 deg
+small-disturbance factor), Prandtl-Meyer 1e-4, the fit's design accuracy, a tenth of the issue's 0.1 % bar (a degree-6
+polynomial in sin(delta) stored at 193 Mach numbers and interpolated: measured 1.8e-5 here, 2.0e-5 on a dense
+grid of Mach 2-30; the coordinator's speed-for-accuracy decision of issue 17, see benchmarks/README.md); the cone fit is stored offline at 97 Mach numbers and interpolated, held to the 0.5% from 1 deg
 to 0.5 deg below the largest attached cone (measured 0.29% at Mach 20 and 1.2 deg, where Cp has the
 slender-cone log behaviour the polynomial resolves slowly) and to 1e-3 above 5 deg (measured 6.4e-4).
 """
@@ -81,7 +83,7 @@ def test_prandtl_meyer_matches_exact_expansion():
     pm = jax.jit(jax.vmap(PrandtlMeyer(), in_axes=(0, None)))
     assert_allclose(math.degrees(prandtl_meyer_max()), 130.45407685, rtol=1e-8)
     worst = 0.0
-    for mach in MACHS:
+    for mach in MACHS + (30.0,):
         nu1 = float(pgf_ise.prandtl_meyer_angle(mach))
         assert_allclose(math.degrees(float(prandtl_meyer_angle(mach))), nu1, rtol=1e-10)
         turns = np.array([0.01, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 45.0, 60.0, 80.0, 90.0])
@@ -95,7 +97,7 @@ def test_prandtl_meyer_matches_exact_expansion():
             assert_allclose(float(pgf_ise.prandtl_meyer_angle(m2)), nu2, rtol=1e-10)  # the inverse is exact
             exact = _cp(mach, float(pgf_ise.pressure_ratio(m2) / pgf_ise.pressure_ratio(mach)))
             worst = max(worst, abs(c_ / exact - 1.0))
-    assert worst < 1e-5, worst  # judged: 0.1%
+    assert worst < 1e-4, worst  # the fit's design accuracy, a tenth of the issue's 0.1 % bar (measured 1.8e-5)
 
 
 def test_cone_solution_matches_taylor_maccoll():

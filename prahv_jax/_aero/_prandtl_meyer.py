@@ -16,18 +16,27 @@ derivative dM2/dnu = 1 / nu'(M2).
 
 `PrandtlMeyer` never runs the inverse at run time. Per condition, Cp(s) of the expansion through
 the angle delta (s = sin(delta)) is smooth on [0, s_end], s_end the sine of the turning angle to
-vacuum (or 1 when the vacuum lies beyond 90 deg); near the vacuum Cp + 2/(g M^2) ~ (nu_max - nu)^7,
-an analytic function of w = sqrt(1 - s / s_end), so Cp = s F(2 w - 1) (`_pressure_fit`) with F of
-degree 10 holds 6e-6 at Mach 2-30. The rows (coefficients and s_end) are stored at 193 Mach numbers
-(`_prandtl_meyer_fit_table`, generated offline by `prandtl_meyer_fit_rows` with the exact inverse
-above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`);
+vacuum (or 1 when the vacuum lies beyond 90 deg), and is fitted as Cp = s F(x), x = s / s_end, F a
+polynomial of degree 6 in x itself. No square root is needed: near the vacuum Cp + 2/(g M^2) ~
+(nu_max - nu)^7, an analytic function of s through s_end (the flow is C^6 at the vacuum), and where
+s_end = 1 (Mach < 2.55) the arcsin branch point at s = 1 carries the factor dCp/d(delta) ~
+(nu_max - nu)^6, already below 1e-4 of Cp there. The coefficients minimise the relative error at
+16 Chebyshev nodes in x (least squares weighted by 1 / Cp, `prandtl_meyer_fit_rows`): the fit's design
+accuracy is 1e-4, a tenth of issue 17's 0.1 % bar (coordinator's decision, trading the last digit
+for speed), and it holds 2e-5 at Mach 2-30 (4e-5 with the interpolation in Mach; 1.8e-4 at Mach
+1.5, where Cp ~ s^(2/3) approaches Mach 1). The rows (coefficients and s_end) are stored at 193 Mach
+numbers (`_prandtl_meyer_fit_table`, generated offline by `prandtl_meyer_fit_rows` with the exact
+inverse above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`);
 s_end(M) joins 1 with zero slope at nu(M) = nu_max - 90 deg (Mach 2.55), which the denser grid
-(half the cone's spacing) resolves. Per panel the expansion then costs one fused multiply-add for
-w^2, one square root (shared with the windward model), a Horner sum of degree 10 in w
-(`_pressure_fit.root_monomials`) and one product, and two selects (vacuum, windward side).
-Measured alternative: fitting the sound-speed ratio a2/a1 over the whole lee (analytic through the
-vacuum, continued as its mirror image) needs only degree 8, but p2/p1 = (a2/a1)^7 and the clamp
-cost five more operations per panel than the two degrees saved.
+(half the cone's spacing) resolves. Per condition the coefficients are turned into monomials of
+the panel's sin(delta) (negative on the lee), so per panel the expansion costs a Horner sum of
+degree 6 in sin(delta), one product and two selects (vacuum, windward side); it shares nothing
+with the windward model. In float32 F stays a Chebyshev series in 2 x - 1 (Clenshaw).
+Measured alternatives: the same fit in w = sqrt(1 - s / s_end) (the previous form, its square root
+shared with the windward model) needs degree 8-9 for 1e-4 at Mach 20-30, where the hypersonic
+expansion bends Cp(s) over a scale 1/M that a polynomial in s follows better (degree 10 in w held
+6.5e-6; degree 7 in s holds 7e-6, degree 5 2e-4); fitting the sound-speed ratio a2/a1 over the
+whole lee needs degree 8 and the 7th power (five more operations per panel).
 """
 
 from __future__ import annotations
@@ -40,17 +49,11 @@ import numpy as np
 from .. import constants as c
 from .._custom_types import Array, ArrayLike, Float
 from ._pressure import AbstractPressureModel
-from ._pressure_fit import (
-    fit_coefficients,
-    fit_evaluate_root,
-    fit_node_sines,
-    interpolate_stored_rows,
-    root_monomials,
-)
+from ._pressure_fit import fit_evaluate_root, interpolate_stored_rows, root_monomials
 
 _HALL = (1.3604, 0.0962, -0.5127, -0.6722, -0.3278)  # A, B, C, D, E of Hall (1975), g = 1.4
 _NU_MARGIN = 1e-9  # [rad] the inverse is evaluated below nu_max - _NU_MARGIN
-_FIT_DEGREE, _FIT_NODES = 10, 24  # stored fit of Cp / s (least squares on 24 nodes)
+_FIT_DEGREE, _FIT_NODES = 6, 16  # stored fit of Cp / s in x = s / s_end (relative least squares on 16 nodes)
 PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE: tuple[float, float, int] = (math.log(0.15), math.log(59.0), 193)
 """Grid of the stored expansion fit: (first, last, count) of log(M - 1), uniform (Mach 1.15 to 60)."""
 
@@ -171,24 +174,31 @@ def prandtl_meyer_vacuum_sine(mach, *, gamma: float = c.GAMMA_AIR):
 
 
 def prandtl_meyer_fit_rows(machs, *, gamma: float = c.GAMMA_AIR):
-    """Rows of the stored expansion fit at Mach numbers `machs`: the `_pressure_fit` monomial
-    coefficients of Cp = s F(2 sqrt(1 - s / s_end) - 1) on s = sin(delta) in [0, s_end], and s_end
-    (`prandtl_meyer_vacuum_sine`) [-], from the exact expansion (`expansion_pressure_coefficient`)
-    at 24 nodes. The generator of `_prandtl_meyer_fit_table` (scripts/gen_prandtl_meyer_fit_table.py).
+    """Rows of the stored expansion fit at Mach numbers `machs`: the monomial coefficients in
+    v = 2 x - 1 of F in Cp = s F(x), x = s / s_end, s = sin(delta) in [0, s_end], and s_end
+    (`prandtl_meyer_vacuum_sine`) [-]. F minimises the relative error sum_j (s_j F(x_j) / Cp_j - 1)^2
+    at 16 Chebyshev nodes x_j of (0, 1), Cp_j from the exact expansion (`expansion_pressure_coefficient`).
+    The generator of `_prandtl_meyer_fit_table` (scripts/gen_prandtl_meyer_fit_table.py; host, numpy).
 
     Args:
         machs: Mach numbers [-] (> 1), shape (n,).
         gamma: ratio of specific heats [-].
 
     Returns:
-        Array (n, 12) [-].
+        Array (n, 8) [-].
     """
-    machs = jnp.asarray(machs, float)
-    s_end = prandtl_meyer_vacuum_sine(machs, gamma=gamma)
-    s_nodes = fit_node_sines(s_end, nodes=_FIT_NODES)
-    turn = jnp.arctan(s_nodes / jnp.sqrt((1.0 - s_nodes) * (1.0 + s_nodes)))  # arcsin (s_nodes < 1)
-    cp = expansion_pressure_coefficient(machs[:, None], turn, gamma=gamma)
-    return jnp.concatenate([fit_coefficients(cp, s_nodes, degree=_FIT_DEGREE), s_end[:, None]], axis=-1)
+    machs = np.asarray(machs, float)
+    s_end = np.asarray(prandtl_meyer_vacuum_sine(machs, gamma=gamma))
+    x = 0.5 * (1.0 - np.cos(np.pi * (np.arange(_FIT_NODES) + 0.5) / _FIT_NODES))
+    s_nodes = s_end[:, None] * x
+    turn = np.arctan(s_nodes / np.sqrt((1.0 - s_nodes) * (1.0 + s_nodes)))  # arcsin (s_nodes < 1)
+    f_nodes = np.asarray(expansion_pressure_coefficient(machs[:, None], turn, gamma=gamma)) / s_nodes
+    cheb = np.polynomial.chebyshev.chebvander(2.0 * x - 1.0, _FIT_DEGREE)
+    rows = []
+    for f in f_nodes:  # relative error: the rows of the least-squares system divided by F_j
+        coef, *_ = np.linalg.lstsq(cheb / f[:, None], np.ones_like(f), rcond=None)
+        rows.append(np.polynomial.chebyshev.cheb2poly(coef))
+    return np.concatenate([np.asarray(rows), s_end[:, None]], axis=-1)
 
 
 def prandtl_meyer_fit_machs() -> np.ndarray:
@@ -202,11 +212,13 @@ class PrandtlMeyer(AbstractPressureModel):
 
     Cp of the isentropic expansion through -delta (vacuum Cp = -2/(g M^2) beyond nu_max) from the
     stored fit of the module docstring, 0 on windward panels (combine with a windward model through
-    `ComponentPressureModel`, which shares the one square root). Within 6.5e-6 of the exact
-    expansion at Mach 2-30 (tests/test_exact_gas_dynamics.py). Values and gradients are finite
-    everywhere, including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
+    `ComponentPressureModel`). Within 4e-5 of the exact expansion at Mach 2-30, the fit's design
+    accuracy 1e-4 (tests/test_exact_gas_dynamics.py). Values and gradients are finite everywhere,
+    including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
 
-    The per-condition term is (-F coefficients, 1 / s_end, 2/(g M^2)) [-].
+    The per-condition term is (G coefficients, -s_end, -1 / s_end, 2/(g M^2)) [-], Cp = s G(s) on
+    the lee: G in monomials of s = sin(delta) in float64, minus the Chebyshev series of F in
+    2 x - 1 (x = -s / s_end) in float32.
 
     Example:
         >>> round(float(PrandtlMeyer()(-math.sin(math.radians(10.0)), 2.0)), 5)
@@ -214,37 +226,32 @@ class PrandtlMeyer(AbstractPressureModel):
     """
 
     def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
-        """(-F coefficients, 1 / s_end, 2/(g M^2)) [-] per condition (stored rows interpolated in log(M - 1))."""
+        """(G coefficients, -s_end, -1 / s_end, 2/(g M^2)) [-] per condition (stored rows interpolated in log(M - 1))."""
         if gamma != c.GAMMA_AIR:
             raise ValueError("the stored Prandtl-Meyer fit is for gamma = 1.4 (regenerate it for another gamma)")
         from ._prandtl_meyer_fit_table import LOG_MACH_MINUS_ONE, ROWS  # lazy: generated by scripts/gen_prandtl_meyer_fit_table.py
 
         m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0)
         rows, n_coef = np.asarray(ROWS), len(ROWS[0]) - 1
-        if jnp.dtype(m.dtype) == jnp.float64:  # Horner in the root w (`fit_evaluate_root`)
+        if jnp.dtype(m.dtype) == jnp.float64:  # monomials in x = expansion sine / s_end, then in s
             rows = np.concatenate([root_monomials(rows[:, :n_coef]), rows[:, n_coef:]], axis=1)
             row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=0)
-        else:  # Chebyshev in v = 2 w - 1
+        else:  # Chebyshev in v = 2 x - 1
             row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=n_coef)
-        # negated: the panel's s = sin(delta) < 0 is minus the expansion sine, so Cp = s (-F)
-        return (-row[..., :n_coef], 1.0 / row[..., n_coef], 2.0 / (gamma * m * m))
+        neg_inv_end = -1.0 / row[..., n_coef]
+        coef = -row[..., :n_coef]  # Cp = (-expansion sine) (-F): the panel's s is minus the expansion sine
+        if jnp.dtype(m.dtype) == jnp.float64:  # x^k = (s (-1 / s_end))^k
+            power, scaled = jnp.ones_like(neg_inv_end), []
+            for k in range(n_coef):
+                scaled.append(coef[..., k] * power)
+                power = power * neg_inv_end
+            coef = jnp.stack(scaled, axis=-1)
+        return (coef, -row[..., n_coef], neg_inv_end, 2.0 / (gamma * m * m))
 
     def cp_from_term(self, sin_delta, term):
-        """Cp [-] from sin(delta) [-] (expansion where negative) and the per-condition term."""
-        return self.cp_from_root(sin_delta, term, jnp.sqrt(self.root_argument(sin_delta, term)))
-
-    def root_argument(self, sin_delta, term):
-        """w^2 = 1 - sin(expansion angle) / s_end [-], kept >= 1e-30 (0 at the vacuum, clamped beyond).
-
-        Written as 1 + sin(delta) / s_end (one fused multiply-add) and a select rather than through
-        `fit_root_argument`: every operation of the lee costs about 1.5 % of the paper kernel.
-        """
-        x = 1.0 + jnp.asarray(sin_delta) * term[1]
-        return jnp.where(x > 1e-30, x, 1e-30)
-
-    def cp_from_root(self, sin_delta, term, root):
-        """Cp [-] given root = sqrt(`root_argument`) [-]."""
-        coef, inv_end, q = term
+        """Cp [-] from sin(delta) [-] (expansion where negative) and the per-condition term: s G(s)
+        by Horner's rule in s (float64; Clenshaw in 2 x - 1 in float32), -2/(g M^2) beyond the vacuum."""
+        coef, neg_end, neg_inv_end, q = term
         s = jnp.asarray(sin_delta)
-        expanding = 1.0 + s * inv_end > 0.0  # short of the vacuum (the same w^2 as `root_argument`)
-        return jnp.where(s < 0.0, jnp.where(expanding, fit_evaluate_root(s, coef, root), -q), 0.0)
+        cp = fit_evaluate_root(s, coef, s if jnp.dtype(coef.dtype) == jnp.float64 else s * neg_inv_end)
+        return jnp.where(s < 0.0, jnp.where(s > neg_end, cp, -q), 0.0)
