@@ -17,14 +17,15 @@ derivative dM2/dnu = 1 / nu'(M2).
 `PrandtlMeyer` never runs the inverse at run time. Per condition, Cp(s) of the expansion through
 the angle delta (s = sin(delta)) is smooth on [0, s_end], s_end the sine of the turning angle to
 vacuum (or 1 when the vacuum lies beyond 90 deg), and is fitted as Cp = s F(x), x = s / s_end, F a
-polynomial of degree 6 in x itself. No square root is needed: near the vacuum Cp + 2/(g M^2) ~
-(nu_max - nu)^7, an analytic function of s through s_end (the flow is C^6 at the vacuum), and where
-s_end = 1 (Mach < 2.55) the arcsin branch point at s = 1 carries the factor dCp/d(delta) ~
-(nu_max - nu)^6, already below 1e-4 of Cp there. The coefficients minimise the relative error at
-16 Chebyshev nodes in x (least squares weighted by 1 / Cp, `prandtl_meyer_fit_rows`): the fit's design
-accuracy is 1e-4, a tenth of issue 17's 0.1 % bar (coordinator's decision, trading the last digit
-for speed), and it holds 2e-5 at Mach 2-30 (4e-5 with the interpolation in Mach; 1.8e-4 at Mach
-1.5, where Cp ~ s^(2/3) approaches Mach 1). The rows (coefficients and s_end) are stored at 193 Mach
+polynomial of degree 6 in x itself. No square root is needed: up to the vacuum Cp is an analytic
+function of s (Cp + 2/(g M^2) ~ (nu_max - nu)^7 there, analytic in s through s_end), and where
+s_end = 1 (Mach < 2.55) the arcsin branch point at s = 1 enters only through dCp/d(delta) ~
+(nu_max - nu)^6, small at 90 deg of turning. The coefficients minimise the relative error at 16
+Chebyshev nodes in x (least squares weighted by 1 / Cp, `prandtl_meyer_fit_rows`). The fit's design
+accuracy is 1e-4, a tenth of issue 17's 0.1 % bar (the coordinator's decision: the last digit traded
+for speed, benchmarks/README.md); measured with the interpolation in Mach, on 601 Mach numbers of
+2-30 and 0.01-90 deg of turning, it holds 2.0e-5 (worst near Mach 6; 1.7e-4 at Mach 1.5, where
+Cp ~ s^(2/3) approaches Mach 1). The rows (coefficients and s_end) are stored at 193 Mach
 numbers (`_prandtl_meyer_fit_table`, generated offline by `prandtl_meyer_fit_rows` with the exact
 inverse above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`);
 s_end(M) joins 1 with zero slope at nu(M) = nu_max - 90 deg (Mach 2.55), which the denser grid
@@ -33,9 +34,9 @@ the panel's sin(delta) (negative on the lee), so per panel the expansion costs a
 degree 6 in sin(delta), one product and two selects (vacuum, windward side); it shares nothing
 with the windward model. In float32 F stays a Chebyshev series in 2 x - 1 (Clenshaw).
 Measured alternatives: the same fit in w = sqrt(1 - s / s_end) (the previous form, its square root
-shared with the windward model) needs degree 8-9 for 1e-4 at Mach 20-30, where the hypersonic
-expansion bends Cp(s) over a scale 1/M that a polynomial in s follows better (degree 10 in w held
-6.5e-6; degree 7 in s holds 7e-6, degree 5 2e-4); fitting the sound-speed ratio a2/a1 over the
+shared with the windward model) needs degree 9 for 1e-4 (2.3e-4 with degree 8 at Mach 20-30, where
+the hypersonic expansion bends Cp(s) over a scale 1/M that a polynomial in s follows better; degree
+10 in w held 6.5e-6, degree 7 in s holds 4e-6, degree 5 in s misses with 2e-4); fitting the sound-speed ratio a2/a1 over the
 whole lee needs degree 8 and the 7th power (five more operations per panel).
 """
 
@@ -212,8 +213,8 @@ class PrandtlMeyer(AbstractPressureModel):
 
     Cp of the isentropic expansion through -delta (vacuum Cp = -2/(g M^2) beyond nu_max) from the
     stored fit of the module docstring, 0 on windward panels (combine with a windward model through
-    `ComponentPressureModel`). Within 4e-5 of the exact expansion at Mach 2-30, the fit's design
-    accuracy 1e-4 (tests/test_exact_gas_dynamics.py). Values and gradients are finite everywhere,
+    `ComponentPressureModel`). Within 2.0e-5 of the exact expansion at Mach 2-30 (the fit's design
+    accuracy is 1e-4, tests/test_exact_gas_dynamics.py). Values and gradients are finite everywhere,
     including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
 
     The per-condition term is (G coefficients, -s_end, -1 / s_end, 2/(g M^2)) [-], Cp = s G(s) on

@@ -22,8 +22,10 @@ Accuracy of the fit (measured against the closed forms, tests/test_exact_gas_dyn
 oblique shock a plain fit of Cp / s needs degree 20 for 1e-5 at Mach 20 (2.4e-4 at Mach 30: the
 hypersonic shock layer bends Cp(s) over a scale 1/M near s = 0), so `TangentWedge` fits
 Cp / (s H(s)) with H the hypersonic small-disturbance factor, which carries that bend: degree 12,
-3.7e-6 at Mach 1.5-30; 6.5e-6 for the Prandtl-Meyer expansion at Mach 2-30 with degree 10
-(stored, `_prandtl_meyer`; the error grows towards Mach 1, where Cp ~ s^(2/3): 5e-5 at Mach 1.5).
+3.7e-6 at Mach 1.5-30. The Prandtl-Meyer expansion (`_prandtl_meyer`, stored) is analytic up to its
+vacuum end (its one branch point, at s = 1 below Mach 2.55, is weak: the pressure has nearly vanished
+there), so it is fitted in x = s / s_end itself, without the square root: degree 6 holds 2.0e-5
+at Mach 2-30 (the error grows towards Mach 1, where Cp ~ s^(2/3): 1.7e-4 at Mach 1.5).
 In float64 F is evaluated in monomials by Horner's rule; in float32 (whose monomial coefficients
 would cancel) as a Chebyshev series by Clenshaw's recurrence.
 
@@ -136,7 +138,8 @@ def interpolate_stored_rows(rows, log_mach_minus_one, mach, *, n_coef: int):
 
 
 def root_monomials(coef_monomial: np.ndarray) -> np.ndarray:
-    """Monomial coefficients in w [-] of the polynomial F(v = 2 w - 1) given in monomials of v (host, float64).
+    """Monomial coefficients in w [-] of the polynomial F(v = 2 w - 1) given in monomials of v (host, float64;
+    w is the fit's square root, or x = s / s_end for the Prandtl-Meyer fit).
 
     Evaluating F by Horner's rule in w directly (`fit_evaluate_root`) saves the two operations of
     v = 2 w - 1 per panel; in float64 the larger coefficients (~5e5 for degree 8 on w in [0, 1])
@@ -154,14 +157,15 @@ def root_monomials(coef_monomial: np.ndarray) -> np.ndarray:
 
 
 def fit_evaluate_root(s, coef, w):
-    """s F [-] with F evaluated at the fit's square root w [-] (`fit_root_argument`): by Horner's rule in
-    w for float64 coefficients (`root_monomials`), as `fit_evaluate` (Clenshaw in v = 2 w - 1) for
-    float32 ones (Chebyshev, `monomial_to_fit_dtype`).
+    """s F [-] with F evaluated at the fit's square root w [-] (`fit_root_argument`; the Prandtl-Meyer fit
+    passes s itself, with coefficients in monomials of s): by Horner's rule in w for float64
+    coefficients (`root_monomials`), as `fit_evaluate` (Clenshaw in v = 2 w - 1) for float32 ones
+    (Chebyshev, `monomial_to_fit_dtype`).
 
     Args:
         s: the factor s [-] (the sine of the panel angle).
         coef: coefficients per condition [-], shape (*batch, degree + 1).
-        w: the square root [-].
+        w: the square root (or the Prandtl-Meyer fit's variable) [-].
     """
     if not _monomial(coef.dtype):
         return fit_evaluate(s, None, None, coef, w=w)
