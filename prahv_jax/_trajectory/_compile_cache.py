@@ -140,6 +140,23 @@ def _machine_fingerprint() -> str:
     return h.hexdigest()[:16]
 
 
+#: XLA options of the solver programs: the classic elemental emitter for fused kernels instead
+#: of the MLIR fusion emitters compiles the glide's solve in ~2/3 of the CPU time and runs it no
+#: slower (benchmarks/README.md, solver speed, 2026-12-16 fourth session).
+XLA_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
+
+def compile_lowered(lowered):
+    """``lowered.compile()`` with `XLA_COMPILER_OPTIONS` on CPU (a backend or XLA version that
+    refuses them compiles with its defaults)."""
+    if jax.default_backend() == "cpu":
+        try:
+            return lowered.compile(compiler_options=XLA_COMPILER_OPTIONS)
+        except Exception:  # an XLA without the option: the default compile below
+            pass
+    return lowered.compile()
+
+
 @functools.lru_cache(maxsize=1)
 def _initialize_lapack() -> None:
     """Give the CPU backend's LAPACK kernels their function pointers (once per process).
@@ -195,7 +212,7 @@ def _compile_serialisable(exported, leaves, key: str):
                 entry.unlink(missing_ok=True)
         except OSError:  # a remote or unreadable cache folder: the compile may then be a reload
             pass
-    return jax.jit(call).lower(*leaves).compile()
+    return compile_lowered(jax.jit(call).lower(*leaves))
 
 
 def _write_executable(file: Path, compiled) -> None:
@@ -345,7 +362,7 @@ class ProgramCache:
             key = (static, options, treedef, tuple((np.shape(x), np.dtype(x.dtype).str) for x in leaves))
             hash(key)
         except TypeError:  # an unhashable static part: no caching at all
-            compiled = jax.jit(run_flat).lower(*leaves).compile()
+            compiled = compile_lowered(jax.jit(run_flat).lower(*leaves))
             return lambda *a: compiled(*jax.tree_util.tree_leaves(a))
         if key not in self._compiled:
             if len(self._compiled) >= self.max_entries:
@@ -353,6 +370,6 @@ class ProgramCache:
             if self._store() is not None:
                 self._compiled[key] = self._load_or_compile(run_flat, leaves, _program_key(static, options, treedef, leaves))
             else:
-                self._compiled[key] = jax.jit(run_flat).lower(*leaves).compile()
+                self._compiled[key] = compile_lowered(jax.jit(run_flat).lower(*leaves))
         compiled = self._compiled[key]
         return lambda *a: compiled(*jax.tree_util.tree_leaves(a))
