@@ -1,8 +1,9 @@
 """Fixed-step Tsit5 of one shooting segment as a `jax.lax.scan`, the vector field traced once.
 
 The multiple-shooting transcription integrates every segment with the same fixed Tsit5 steps
-and differentiates the discrete flow exactly (forward sensitivities to second order ride along
-in the state). The Runge-Kutta coefficients are diffrax's own (`diffrax.Tsit5.tableau`: c, the
+and differentiates the discrete flow exactly: the plain integration saves its stage states, and
+the linear tangent and adjoint sweeps of the same tableau (`tsit5_tangents`, `tsit5_adjoints`)
+run on the field's Jacobians evaluated there. The Runge-Kutta coefficients are diffrax's own (`diffrax.Tsit5.tableau`: c, the
 lower-triangular a, b), applied in the same order of operations as `diffrax.diffeqsolve` with
 `diffrax.ConstantStepSize` -- the results agree with it to rounding (tested).
 

@@ -22,11 +22,12 @@ Every nonlinear quantity comes from one per-segment function of a few local inpu
 (node state, t_f, p, the segment's control values and end spline moments) and one end function of
 ``(x_N, t_f, p)`` (Mayer cost, end conditions), so the Jacobian and the exact Lagrangian Hessian
 are assembled from small blocks, ``H = sum_k A_k^T H_k A_k + B^T H_end B``. The per-segment
-derivatives come from forward sensitivity integration (first- and second-order variational
-equations on the same fixed Tsit5 steps, the exact derivative of the discrete flow); the end
+derivatives are those of the discrete flow (the same fixed Tsit5 steps): first-order tangents and
+adjoints of the steps from the field's Jacobians at the saved stage states, and the
+Lagrangian-weighted Hessians by the second-order adjoint identity (`segment_derivatives`); the end
 function's by nested autodiff.
 
-Size (~590 lines): the layout, the segment integration with its sensitivities and the NLP assembly
+Size (~630 lines): the layout, the segment integration with its sensitivities and the NLP assembly
 are one transcription used only together. Its solve drivers, `solve_ocp` / `solve_ocp_batch`, are in
 `_ocp_solve.py`.
 """
@@ -316,26 +317,28 @@ class ShootingTranscription(eqx.Module):
     def segment_derivatives(self, w: Float[Array, "seg n_local"], weights: Float[Array, "seg n_out"]):
         """Outputs of every segment, their Jacobians in the local inputs, and the Hessians of the weighted outputs.
 
-        The exact derivatives of the discrete flow (the fixed Tsit5 steps), computed in five passes
-        so that only the plain integration runs step after step:
+        The exact derivatives of the discrete flow (the fixed Tsit5 steps), in five passes of which
+        only the plain integration and two linear sweeps run step after step:
 
         1. the plain integration, saving the stage states (`tsit5_fixed_steps` with ``save_stages``);
-        2. at all stage states at once (one batched call, not inside the step loop) the value,
-           Jacobian and Hessian of the normalised field in its few arguments ``xi = [t, x, u, p,
-           t_f / N]``, and likewise of the path constraints at the step points
-           (`value_jacobian_hessian`); the arguments are linear in the state and the local inputs
+        2. at all stage states at once (one batched call, not inside the step loop) the value and
+           Jacobian of the field in its few arguments ``xi = [t, x, u, p]`` (forward mode,
+           `value_and_jacobian`; the normalised field is ``s rates(xi)`` with the time scale
+           ``s = t_f / N``, differentiated by hand), and likewise of the path constraints at the
+           step points; the arguments are linear in the state and the local inputs
            (``xi' = P Y' + Q``: a selection of the state, the spline controls, time and scale);
         3. the first-order tangents of the steps from those Jacobians (`tsit5_tangents`, linear
-           algebra only), giving the output Jacobians;
-        4. the adjoints of the weighted outputs through the same linearisation (`tsit5_adjoints`);
-        5. the Hessian of ``weights . outputs`` as the second-order adjoint identity: every
-           nonlinear evaluation contributes its input tangents' congruence with its adjoint-weighted
-           Hessian, ``H = sum_stages xi'^T (kbar . d2f) xi' + sum_points xi'^T (weights . d2g) xi'``
-           (everything else in the flow is linear).
+           algebra only): the output Jacobians;
+        4. the adjoints of ``weights . outputs`` through the same linearisation (`tsit5_adjoints`);
+        5. the Hessian of ``weights . outputs`` by the second-order adjoint identity: every
+           nonlinear evaluation contributes the congruence of its input tangents with its
+           adjoint-weighted Hessian, ``H = sum_stages xi'^T (kbar . d2f) xi' + sum_points xi'^T
+           (weights . d2g) xi'`` (everything else in the flow is linear), each weighted Hessian by
+           forward over reverse mode at all points at once (`weighted_hessian`).
 
-        This replaced the forward propagation of second-order sensitivities (an (n_y, p, p) state
-        tensor per segment through every Runge-Kutta stage, whose memory traffic dominated each
-        derivative evaluation); see benchmarks/README.md.
+        This replaced the forward propagation of second-order sensitivities (an (n_y, p, p) tensor
+        per segment carried through every Runge-Kutta stage, whose memory traffic dominated: 11-12
+        ms per evaluation of the glide's derivatives against 3.5 ms now, benchmarks/README.md).
 
         Args:
             w: local inputs of every segment (seg, n_local) [scaled].

@@ -2,7 +2,7 @@
 
 The glide (paper Eq. 13) is the `OptimalControlProblem` built by `glide_ocp`; `Transcription` is
 the `ShootingTranscription` of that problem (`_shooting.py`: diffrax multiple shooting, cubic-spline
-controls, dense path constraints, forward-sensitivity derivatives) with the glide's own names --
+controls, dense path constraints, tangent and adjoint derivatives of the discrete flow) with the glide's own names --
 the decision vector and the per-segment local inputs have the same layout as before the generic
 interface existed::
 
