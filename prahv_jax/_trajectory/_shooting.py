@@ -351,6 +351,7 @@ class ShootingTranscription(eqx.Module):
         """
         p_ = self.problem
         nl, n_seg, n_x, n_y, n_st = self.n_local, self.n_segments, self.n_x, self.n_x + self.n_q, self.n_steps
+        n_pt = self.n_path  # explicit sizes below: n_path may be 0
         dtype = w.dtype
         ks = jnp.arange(n_seg, dtype=dtype)
         out_scale = jnp.asarray(np.concatenate([p_.state_scale, np.full(self.n_q, p_.objective_scale)]), dtype)
@@ -387,11 +388,11 @@ class ShootingTranscription(eqx.Module):
         t_s = q_s.at[..., sel, :].add(y1_stage[..., :n_x, :])  # xi' at the stages (seg, N, S, d, nl)
         t_g = q_g.at[..., sel, :].add(y1_step[..., :n_x, :])  # xi' at the step points (seg, N, d_g, nl)
         jac_g = jnp.einsum("...cd,...dl->...cl", jg, t_g)  # (seg, N, n_path, nl)
-        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, -1)], axis=1)
-        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, -1, nl)], axis=1)
+        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, n_st * n_pt)], axis=1)
+        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, n_st * n_pt, nl)], axis=1)
         # 4. adjoints of weights . outs
         w_end = weights[:, :n_y] / out_scale
-        w_g = weights[:, n_y:].reshape(n_seg, n_st, -1)
+        w_g = weights[:, n_y:].reshape(n_seg, n_st, n_pt)
         direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
         direct = direct.at[:, -1].add(w_end)
         kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
@@ -403,7 +404,7 @@ class ShootingTranscription(eqx.Module):
         wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
                               jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
-                                                                                 w_g.reshape(-1, w_g.shape[-1]))
+                                                                                 w_g.reshape(n_seg * n_st, n_pt))
         hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
         hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
