@@ -141,9 +141,10 @@ def _machine_fingerprint() -> str:
 
 
 #: XLA options of the solver programs: the classic elemental emitter for fused kernels instead
-#: of the MLIR fusion emitters compiles the glide's solve in ~2/3 of the CPU time and runs it no
-#: slower (benchmarks/README.md, solver speed, 2026-12-16 fourth session).
-XLA_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+#: of the MLIR fusion emitters, and LLVM optimisation level 1 instead of 2, compile the glide's
+#: solve in ~57 % of the CPU time (15.0 -> 10.3 -> 8.6 s) and run it no slower (benchmarks/README.md,
+#: solver speed, 2026-12-16 fourth session; level 0 halves the compile again but doubles the solve).
+XLA_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 1}
 
 
 def compile_lowered(lowered):
