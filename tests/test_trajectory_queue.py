@@ -44,7 +44,7 @@ def test_queue_equals_the_batch_and_continuation_reaches_the_same_optima():
     programs, rounds = ProgramCache(), []
     # two lanes, two iterations per round: problems finish in different rounds and the queue swaps them in
     queue = solve_ocp_queue(probs, lanes=2, every=2, programs=programs, progress=rounds.append, **SIZES)
-    cont = solve_ocp_queue(probs, lanes=2, every=2, continuation=True, programs=programs, **SIZES)
+    cont = solve_ocp_queue(probs, lanes=2, every=2, continuation=True, sweep_back=1, programs=programs, **SIZES)
     assert len(programs) == 1  # one compiled program served both queues
     assert len(rounds) > 4 and rounds[-1]["solved"] == rounds[-1]["converged"] == 4
     for b, q, c in zip(batch, queue, cont):
@@ -77,5 +77,7 @@ def test_queue_input_errors():
         solve_ocp_queue([_double_integrator(1.0)], starts=[0])  # starts need continuation
     with pytest.raises(PrahvInputError, match="starts"):
         solve_ocp_queue([_double_integrator(1.0), _double_integrator(2.0)], lanes=1, continuation=True, starts=[0, 1])
+    with pytest.raises(PrahvInputError, match="sweep_back"):
+        solve_ocp_queue([_double_integrator(1.0)], sweep_back=-1)
     with pytest.raises(PrahvInputError, match="structure"):
         solve_ocp_queue([_double_integrator(1.0), _test_problem()])

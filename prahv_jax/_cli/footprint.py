@@ -31,7 +31,8 @@ class _Progress:
             return
         self._solved, self._last = info["solved"], now
         lanes = "; ".join(
-            f"offset {ln['heading_offset_deg']:.1f} deg ({'warm' if ln['warm'] else 'cold'}) iteration {ln['iteration']}, "
+            f"offset {ln['heading_offset_deg']:.1f} deg ({'back sweep' if ln['sweep'] else 'warm' if ln['warm'] else 'cold'}) "
+            f"iteration {ln['iteration']}, "
             f"violation {ln['violation']:.1e}{', restoration' if ln['restoration'] else ''}{' (done)' if ln['done'] else ''}"
             for ln in info["lanes"] if ln is not None)
         print(f"prahv footprint: {info['solved']}/{info['problems']} solved ({info['converged']} converged), "

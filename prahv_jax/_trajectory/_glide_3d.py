@@ -212,6 +212,7 @@ def solve_footprint(
     method: str = "queue",
     lanes: int | None = None,
     every: int = 5,
+    sweep_back: int = 3,
     progress: Callable[[dict], None] | None = None,
 ) -> list[FootprintPoint]:
     """The footprint: one 3-D glide per heading offset, all solved by one compiled program.
@@ -219,7 +220,9 @@ def solve_footprint(
     ``method="queue"`` (default): `solve_ocp_queue` with continuation over the offsets in
     increasing order -- the offset nearest 0 (the maximum down-range) starts cold, every other
     problem warm from the converged solution of its nearest offset, so a converged problem costs
-    nothing more and most problems need only a few iterations. ``method="batch"``: `solve_ocp_batch`, every
+    nothing more and most problems need only a few iterations; then back sweeps from both ends
+    (``sweep_back``: their patience) re-solve problems from the other side's neighbour and keep
+    the better optimum (the family has several local optima near some offsets). ``method="batch"``: `solve_ocp_batch`, every
     problem cold in one vmapped while loop (each costs as much as the slowest).
 
     Args:
@@ -231,7 +234,7 @@ def solve_footprint(
         options: interior-point options.
         programs: a `ProgramCache` (compiled programs reused across calls), or None.
         method: ``"queue"`` or ``"batch"`` (above).
-        lanes, every, progress: of `solve_ocp_queue` (lanes: problems solved at once, default the
+        lanes, every, sweep_back, progress: of `solve_ocp_queue` (lanes: problems solved at once, default the
             number of local devices; every: iterations per round [-]; progress: a function of a
             dict called after every round, its lanes' problems also given as
             ``heading_offset_deg`` [deg]) -- the queue only.
@@ -265,6 +268,7 @@ def solve_footprint(
 
         ordered = solve_ocp_queue([probs[i] for i in order], guesses=[guesses[i] for i in order], options=options,
                                   programs=programs, lanes=lanes, every=every, continuation=True, starts=[first],
+                                  sweep_back=sweep_back,
                                   progress=None if progress is None else report, **sizes)
         sols = [None] * len(offsets)
         for i, sol in zip(order, ordered):

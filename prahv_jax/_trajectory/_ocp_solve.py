@@ -242,10 +242,13 @@ def solve_ocp_batch(
 
 
 class _Lane(NamedTuple):
-    """What one lane of `solve_ocp_queue` is solving: the problem index and how it started."""
+    """What one lane of `solve_ocp_queue` is solving: the problem index, how it started (warm from the
+    converged problem `source`, or cold) and the back sweep it belongs to (None: the first pass)."""
 
     index: int
     warm: bool
+    source: int | None = None
+    sweep: int | None = None
 
 
 def _queue_program(static, options: SolverOptions, warm_options: SolverOptions, every: int, treedef):
@@ -303,6 +306,7 @@ def solve_ocp_queue(
     every: int = 5,
     continuation: bool = False,
     starts: Sequence[int] | None = None,
+    sweep_back: int = 0,
     warm_barrier: float = 1e-4,
     progress: Callable[[dict], None] | None = None,
 ) -> list[OCPSolution]:
@@ -322,7 +326,11 @@ def solve_ocp_queue(
     solution), then each lane takes the pending problem nearest to its last one and starts it warm
     (primal point and multipliers, barrier ``warm_barrier``) from the converged solution nearest
     to it in the list; a problem whose start does not converge is solved again from its other
-    start (cold guess or warm) when it has not had it yet. Without it every problem starts cold,
+    start (cold guess or warm) when it has not had it yet. A family may have several local optima
+    per problem (branches), and continuation follows the branch it is on past the point where
+    another becomes better; ``sweep_back`` > 0 then sweeps back from each end of the list towards
+    the cold starts, re-solving each problem warm from its neighbour on that side and keeping the
+    lower objective, until ``sweep_back`` problems in a row did not improve. Without it every problem starts cold,
     exactly as in `solve_ocp_batch` (the same iterates up to rounding).
 
     Args:
@@ -337,13 +345,17 @@ def solve_ocp_queue(
         continuation: warm-start each problem from its nearest converged neighbour.
         starts: with continuation, the indices of the problems solved cold first (at most one
             per lane), or None.
+        sweep_back: with continuation, the back sweeps' patience (0: no back sweep) [-].
         warm_barrier: initial barrier parameter of a warm start [-].
         progress: None, or a function called on the host after every round with a dict:
             ``round``, ``solved`` (problems finished), ``converged`` (of those), ``problems``,
-            ``seconds`` (wall time of the solve so far [s]), ``compile_seconds`` [s], and
+            ``seconds`` (wall time of the solve so far [s]), ``compile_seconds`` [s],
+            ``iterations`` (all iterations of the finished solves so far, back sweeps and
+            retried starts included [-]), and
             ``lanes``: per lane None (idle) or a dict of the problem it ran in this round
             (``problem``: its index, ``warm``: started warm, ``iteration``, scaled ``violation``
-            [-], ``restoration``: in the restoration phase, ``done``: it stopped).
+            [-], ``restoration``: in the restoration phase, ``done``: it stopped, ``sweep``: a
+            back sweep's re-solve).
 
     Returns:
         One `OCPSolution` per problem, in the order given; their compile and solve times are those
@@ -361,6 +373,8 @@ def solve_ocp_queue(
     if not problems:
         raise PrahvInputError("solve_ocp_queue needs at least one problem")
     lanes = len(jax.local_devices()) if lanes is None else lanes
+    if not isinstance(sweep_back, (int, np.integer)) or isinstance(sweep_back, bool) or sweep_back < 0:
+        raise PrahvInputError(f"solve_ocp_queue: sweep_back must be a non-negative integer, got {sweep_back!r}")
     for name, val in (("lanes", lanes), ("every", every)):
         if not isinstance(val, (int, np.integer)) or isinstance(val, bool) or val < 1:
             raise PrahvInputError(f"solve_ocp_queue: {name} must be a positive integer, got {val!r}")
@@ -447,6 +461,19 @@ def solve_ocp_queue(
         pending.remove(i)
         return _Lane(i, can_warm(i))
 
+    sweeps: list[dict] = []  # the back sweeps (built when the first pass is over)
+    total_iterations = 0
+
+    def next_item(last: int | None) -> _Lane | None:
+        """The next problem of the first pass or, after it, of a back sweep that is not running."""
+        if sweeps:
+            for k, sw in enumerate(sweeps):
+                if not sw["busy"] and sw["misses"] < sweep_back and 0 <= sw["next"] < n_prob and sw["src"] in converged_res:
+                    sw["busy"] = True
+                    return _Lane(sw["next"], True, sw["src"], k)
+            return None
+        return next_problem(last)
+
     def load(j: int, item: _Lane) -> None:
         i = item.index
         for row, val in zip(jax.tree_util.tree_leaves(dyn_b), jax.tree_util.tree_leaves(dyns[i])):
@@ -454,20 +481,62 @@ def solve_ocp_queue(
         warm_b[j] = item.warm
         if item.warm:
             tried_warm.add(i)
-            src = converged_res[min(converged_res, key=lambda k: (abs(k - i), k))]
+            k_src = item.source if item.source is not None else min(converged_res, key=lambda k: (abs(k - i), k))
+            src = converged_res[k_src]
             z0_b[j], lam0_b[j], mu0_b[j] = np.asarray(src.z), np.asarray(src.lam), np.asarray(src.mu)
+            in_lane[j] = item._replace(source=k_src)
         else:
             tried_cold.add(i)
             z0_b[j] = cold_z[i]
+            in_lane[j] = item
         fresh_b[j] = True
-        in_lane[j] = item
+
+    def finish(item: _Lane, res: NLPResult, sol: OCPSolution) -> None:
+        i = item.index
+        if item.sweep is not None:  # a back sweep: keep the lower objective; the sweep goes on from the better one
+            sw = sweeps[item.sweep]
+            best = results[i]
+            better = bool(res.converged) and (best is None or not best.converged
+                                              or sol.objective < best.objective - 1e-9 * max(1.0, abs(best.objective)))
+            if better:
+                converged_res[i], results[i] = res, sol
+                failed.pop(i, None)
+            sw.update(busy=False, misses=0 if better else sw["misses"] + 1, src=i, next=i + sw["step"])
+            if sw["next"] == sw["stop"] + sw["step"]:
+                sw["misses"] = sweep_back  # reached the cold start it sweeps towards
+            return
+        if bool(res.converged):
+            converged_res[i] = res
+            results[i] = sol
+            failed.pop(i, None)
+        else:  # tried again from the other start if there is one left
+            failed[i] = sol
+            pending.append(i)
+
+    def start_sweeps() -> None:
+        """The back sweeps: from each end that is not a cold start, towards the nearest cold start."""
+        for end, step in ((n_prob - 1, -1), (0, 1)):
+            towards = [k for k in starts if (k - end) * step > 0]
+            if end in starts or not towards or end not in converged_res:
+                continue
+            sweeps.append(dict(next=end + step, src=end, step=step, stop=min(towards, key=lambda k: abs(k - end)), misses=0,
+                               busy=False))
 
     for j in range(lanes if starts is None else len(starts)):
-        item = next_problem(None)
+        item = next_item(None)
         if item is not None:
             load(j, item)
     rounds = 0
-    while any(item is not None for item in in_lane):
+    while True:
+        if not any(item is not None for item in in_lane):
+            if continuation and sweep_back and not sweeps:
+                start_sweeps()
+                for j in range(lanes):
+                    item = next_item(None)
+                    if item is not None:
+                        load(j, item)
+            if not any(item is not None for item in in_lane):
+                break
         out = compiled(jax.tree_util.tree_map(put, dyn_b), put(z0_b), put(lam0_b), put(mu0_b), put(warm_b), put(fresh_b),
                        leaves_b)
         leaves_b, done = out[0], np.asarray(out[1])
@@ -481,26 +550,21 @@ def solve_ocp_queue(
             item = in_lane[j]
             in_lane[j], last_of[j] = None, item.index
             res = result_from_leaves(x[j] for x in res_host)
-            sol = _solution(trs[item.index], res, {k: v[j] for k, v in traj_host.items()}, options, t1 - t0, 0.0)
-            if bool(res.converged):
-                converged_res[item.index] = res
-                results[item.index] = sol
-                failed.pop(item.index, None)
-            else:  # tried again from the other start if there is one left
-                failed[item.index] = sol
-                pending.append(item.index)
+            total_iterations += int(res.iterations)
+            finish(item, res, _solution(trs[item.index], res, {k: v[j] for k, v in traj_host.items()}, options, t1 - t0, 0.0))
         for j in range(lanes):
             if in_lane[j] is None:
-                item = next_problem(last_of[j])
+                item = next_item(last_of[j])
                 if item is not None:
                     load(j, item)
         if progress is not None:
             its, viols, rests = (np.asarray(x) for x in out[4])
             progress({"round": rounds, "solved": sum(r is not None for r in results), "converged": len(converged_res),
                       "problems": n_prob, "seconds": time.perf_counter() - t1, "compile_seconds": t1 - t0,
+                      "iterations": total_iterations,
                       "lanes": [None if it is None else {"problem": it.index, "warm": it.warm, "iteration": int(its[j]),
                                                          "violation": float(viols[j]), "restoration": bool(rests[j]),
-                                                         "done": bool(done[j])}
+                                                         "done": bool(done[j]), "sweep": it.sweep is not None}
                                 for j, it in enumerate(running)]})
     for i, sol in failed.items():  # no start left: the last attempt
         results[i] = sol
