@@ -34,8 +34,14 @@ sys.path.insert(0, os.path.dirname(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 
-def solve_collocation_3d(case: str, offset_deg: float, *, intervals: int = 40, degree: int = 3, mass: float = 900.0) -> dict:
-    """One footprint problem by CasADi + IPOPT LGR collocation; returns its landing point."""
+def solve_collocation_3d(case: str, offset_deg: float, *, intervals: int = 40, degree: int = 3, mass: float = 900.0,
+                         start: dict | None = None) -> dict:
+    """One footprint problem by CasADi + IPOPT LGR collocation; returns its landing point.
+
+    ``start``: None (the crude start: straight flight east, alpha 2 deg, bank 20 deg towards the
+    maximised side), or a trajectory to start from (``time`` [s], ``states`` (n, 6) SI,
+    ``controls`` (n, 2) [rad], ``final_time`` [s]), interpolated onto the collocation points.
+    """
     import casadi as ca
     from _collocation import glide_path_bounds, interval_end, ipopt, lgr_matrices, collocation_slope, paper_coefficients_casadi, solve, us76_casadi
 
@@ -70,14 +76,22 @@ def solve_collocation_3d(case: str, offset_deg: float, *, intervals: int = 40, d
     tf = opti.variable()
     opti.subject_to(opti.bounded(10.0, tf, 5000.0))
     tf0 = max(100.0, 2.0 * abs(b.h0 - b.hf) / (0.5 * (b.v0 + b.vf) * math.sin(3 * deg)) / 4.0)
+    bank0 = -20 * deg * math.sin(offset_deg * deg)
+    if start is not None:  # interpolate a given trajectory onto the normalised time s in [0, 1]
+        tf0 = float(start["final_time"])
+        s_grid = np.asarray(start["time"]) / tf0
+        x_init = lambda s: [float(np.interp(s, s_grid, np.asarray(start["states"])[:, i])) / sc[i] for i in range(6)]
+        u_init = lambda s: (float(np.interp(s, s_grid, np.asarray(start["controls"])[:, 0])),
+                            float(np.interp(s, s_grid, np.asarray(start["controls"])[:, 1])))
+    else:
+        ang = 0.5 * (b.v0 + b.vf) * tf0 / re
+        x_init = lambda s: [(b.h0 + s * (b.hf - b.h0)) / sc[0], s * ang / sc[1], 0.0, (b.v0 + s * (b.vf - b.v0)) / sc[3], 0.0, 90 * deg]
+        u_init = lambda s: (2 * deg, bank0)
     opti.set_initial(tf, tf0)
     dt = tf / intervals
-    ang = 0.5 * (b.v0 + b.vf) * tf0 / re
-    x_init = lambda s: [(b.h0 + s * (b.hf - b.h0)) / sc[0], s * ang / sc[1], 0.0, (b.v0 + s * (b.vf - b.v0)) / sc[3], 0.0, 90 * deg]
     xk = opti.variable(6)
     opti.subject_to(xk[[0, 1, 2, 3, 5]] == ca.DM([b.h0 / sc[0], 0.0, 0.0, b.v0 / sc[3], 90 * deg]))
     opti.set_initial(xk, x_init(0.0))
-    bank0 = -20 * deg * math.sin(offset_deg * deg)
     for k in range(intervals):
         xc = [opti.variable(6) for _ in range(degree)]
         ac = [opti.variable() for _ in range(degree)]
@@ -95,8 +109,8 @@ def solve_collocation_3d(case: str, offset_deg: float, *, intervals: int = 40, d
                                   gamma=xc[j - 1][4], mach_minus_10=m10, v_final=b.vf)
             s = (k + tau[j]) / intervals
             opti.set_initial(xc[j - 1], x_init(s))
-            opti.set_initial(ac[j - 1], 2 * deg)
-            opti.set_initial(bc[j - 1], bank0)
+            opti.set_initial(ac[j - 1], u_init(s)[0])
+            opti.set_initial(bc[j - 1], u_init(s)[1])
             opti.set_initial(dc[j - 1], 5 * deg)
         xend = interval_end(dm, xk, xc)
         xk = opti.variable(6)
@@ -146,6 +160,9 @@ def main(argv=None):
     ap.add_argument("--every", type=int, default=5, help="queue iterations per round")
     ap.add_argument("--devices", type=int, default=1, help="host devices (XLA_FLAGS, set before JAX starts)")
     ap.add_argument("--warm", action="store_true", help="also time a second JAX solve of the family (compiled program reused)")
+    ap.add_argument("--casadi-from-jax", action="store_true",
+                    help="also solve each CasADi offset from the JAX optimum's trajectory (not timed in the ratios): is the "
+                    "JAX landing point a local optimum of the independent collocation too?")
     args = ap.parse_args(argv)
     if args.devices > 1:
         os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={args.devices}").strip()
@@ -187,8 +204,18 @@ def main(argv=None):
         dist = math.hypot(col["downrange_m"], col["crossrange_m"])
         diff = math.hypot(p.downrange - col["downrange_m"], p.crossrange - col["crossrange_m"])
         worst = max(worst, diff / dist)
+        from_jax = None
+        if args.casadi_from_jax:
+            tr = p.solution.trajectory
+            start = {"time": np.asarray(tr["time"]).reshape(-1), "states": np.asarray(tr["states"]).reshape(-1, 6),
+                     "controls": np.asarray(tr["controls"]).reshape(-1, 2), "final_time": p.final_time}
+            fj = solve_collocation_3d(args.case, off, intervals=args.intervals, start=start)
+            from_jax = {**fj, "landing_point_difference_over_distance":
+                        math.hypot(p.downrange - fj["downrange_m"], p.crossrange - fj["crossrange_m"])
+                        / math.hypot(fj["downrange_m"], fj["crossrange_m"])}
         print(json.dumps({
             "heading_offset_deg": off,
+            "casadi_from_jax_start": from_jax,
             "jax": {"downrange_m": p.downrange, "crossrange_m": p.crossrange, "final_time_s": p.final_time, "converged": p.converged,
                     "iterations": p.solution.iterations},
             "casadi_ipopt_lgr": col,
