@@ -43,7 +43,7 @@ import numpy as np
 from .._autodiff import value_and_jacobian, weighted_hessian
 from .._custom_types import Array, Float
 from .._errors import PrahvInputError
-from ._fixed_step import STAGE_TIMES, tsit5_adjoints, tsit5_fixed_steps, tsit5_tangents
+from ._fixed_step import stage_times, tsit5_adjoints, tsit5_fixed_steps, tsit5_tangents
 from ._ocp import OCPGuess, OptimalControlProblem
 from ._solver import NLPDerivatives
 from ._spline import natural_spline_matrix, segment_moment_matrix, spline_eval
@@ -165,8 +165,9 @@ class ShootingTranscription(eqx.Module):
         return nodes, u, z[self._off_p : self._off_p + self.n_p], z[-1]
 
     def pack(self, nodes, controls, parameters, tf) -> Float[Array, " n"]:
-        """Inverse of `split` (scaled values)."""
-        return jnp.concatenate([jnp.ravel(nodes), jnp.ravel(controls), jnp.ravel(parameters), jnp.reshape(tf, (1,))])
+        """Inverse of `split` (scaled values); NumPy arrays in, a NumPy array out."""
+        xp = np if all(isinstance(a, np.ndarray) for a in (nodes, controls, parameters, tf)) else jnp
+        return xp.concatenate([xp.ravel(nodes), xp.ravel(controls), xp.ravel(parameters), xp.reshape(tf, (1,))])
 
     def local_maps(self) -> np.ndarray:
         """Fixed linear maps ``A_k`` (N, n_local, n) with ``w_k = A_k z``."""
@@ -353,7 +354,7 @@ class ShootingTranscription(eqx.Module):
         # 1. plain integration with its stage states
         ys, stages = jax.vmap(lambda k, wk: self._fixed_steps(self._segment_field(k, wk), self._y0(wk), include_start=False,
                                                               save_stages=True))(ks, w)  # (seg, N, n_y), (seg, N, S, n_y)
-        stage_tau = jnp.asarray((np.arange(n_st)[:, None] + STAGE_TIMES[None, :]) / n_st, dtype)  # (N, S)
+        stage_tau = jnp.asarray((np.arange(n_st)[:, None] + stage_times()[None, :]) / n_st, dtype)  # (N, S)
         step_tau = jnp.asarray(self._taus(False), dtype)  # (N,)
 
         def inputs(k, tau, y, wk):  # xi and its derivative Q in w at a fixed state (xi is linear in w)
@@ -387,7 +388,7 @@ class ShootingTranscription(eqx.Module):
         jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, -1, nl)], axis=1)
         # 4. adjoints of weights . outs
         w_end = weights[:, :n_y] / out_scale
-        w_g = weights[:, n_y:].reshape(n_seg, n_st, -1)
+        w_g = weights[:, n_y:].reshape(n_seg, n_st, g.shape[-1])  # explicit: n_path may be 0
         direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
         direct = direct.at[:, -1].add(w_end)
         kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
@@ -399,7 +400,7 @@ class ShootingTranscription(eqx.Module):
         wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
                               jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
-                                                                                 w_g.reshape(-1, w_g.shape[-1]))
+                                                                                 w_g.reshape(n_seg * n_st, w_g.shape[-1]))
         hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
         hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
@@ -584,7 +585,8 @@ class ShootingTranscription(eqx.Module):
         ctrl = np.stack([np.interp(s_ctrl, tg, us[:, j]) for j in range(self.n_u)], 0) / p_.control_scale[:, None]
         par = np.zeros(self.n_p) if guess.parameters is None else np.asarray(guess.parameters, float).reshape(self.n_p)
         par = par / (p_.parameter_scale if self.n_p else 1.0)
-        return self.pack(jnp.asarray(nodes), jnp.asarray(ctrl), jnp.asarray(par), jnp.asarray(tf / p_.final_time.scale))
+        # packed on the host, moved once: eager jnp operations would each compile a program
+        return jax.device_put(self.pack(nodes, ctrl, par, np.asarray(tf / p_.final_time.scale)))
 
     def trajectory(self, z: Float[Array, " n"]) -> dict:
         """Dense trajectory of z (SI): ``time`` (N, n_steps+1) [s], ``states`` (N, n_steps+1, n_x),
