@@ -210,7 +210,7 @@ def solve_footprint(
     options: SolverOptions | None = None,
     programs: ProgramCache | None = None,
     method: str = "queue",
-    lanes: int | None = None,
+    lanes: int | None = 1,
     every: int = 5,
     sweep_back: int = 3,
     progress: Callable[[dict], None] | None = None,
@@ -234,8 +234,12 @@ def solve_footprint(
         options: interior-point options.
         programs: a `ProgramCache` (compiled programs reused across calls), or None.
         method: ``"queue"`` or ``"batch"`` (above).
-        lanes, every, sweep_back, progress: of `solve_ocp_queue` (lanes: problems solved at once, default the
-            number of local devices; every: iterations per round [-]; progress: a function of a
+        lanes, every, sweep_back, progress: of `solve_ocp_queue` (lanes: problems solved at once,
+            default 1, None: the number of local devices; one lane walks the offsets in order
+            from the cold start in the smallest steps -- with two lanes leapfrogging in steps of two offsets the continuation was
+            measured to end on lesser optima, and two lanes sharded over two host devices wait on
+            each other at every iteration, costly on a loaded machine; every: iterations per
+            round [-]; progress: a function of a
             dict called after every round, its lanes' problems also given as
             ``heading_offset_deg`` [deg]) -- the queue only.
 
