@@ -12,8 +12,22 @@ takes Halley steps on nu in the variable z = 1/M (nu is nearly linear in z near 
 so it converges there too): one step leaves 3e-12 in nu, two reach machine precision. Hand-written rather than
 taken from pygasflow (the test oracle) because it must be pure JAX, vectorised and differentiable;
 the derivative flows through the unrolled Halley steps, which at convergence equals the implicit
-derivative dM2/dnu = 1 / nu'(M2). `PrandtlMeyer` runs this inverse only at the per-condition nodes of
-`_pressure_fit` and evaluates the fit per panel.
+derivative dM2/dnu = 1 / nu'(M2).
+
+`PrandtlMeyer` never runs the inverse at run time. Per condition, Cp(s) of the expansion through
+the angle delta (s = sin(delta)) is smooth on [0, s_end], s_end the sine of the turning angle to
+vacuum (or 1 when the vacuum lies beyond 90 deg); near the vacuum Cp + 2/(g M^2) ~ (nu_max - nu)^7,
+an analytic function of w = sqrt(1 - s / s_end), so Cp = s F(2 w - 1) (`_pressure_fit`) with F of
+degree 10 holds 6e-6 at Mach 2-30. The rows (coefficients and s_end) are stored at 193 Mach numbers
+(`_prandtl_meyer_fit_table`, generated offline by `prandtl_meyer_fit_rows` with the exact inverse
+above) and interpolated per condition like the cone fit (`_pressure_fit.interpolate_stored_rows`);
+s_end(M) joins 1 with zero slope at nu(M) = nu_max - 90 deg (Mach 2.55), which the denser grid
+(half the cone's spacing) resolves. Per panel the expansion then costs one fused multiply-add for
+w^2, one square root (shared with the windward model), a Horner sum of degree 10 in w
+(`_pressure_fit.root_monomials`) and one product, and two selects (vacuum, windward side).
+Measured alternative: fitting the sound-speed ratio a2/a1 over the whole lee (analytic through the
+vacuum, continued as its mirror image) needs only degree 8, but p2/p1 = (a2/a1)^7 and the clamp
+cost five more operations per panel than the two degrees saved.
 """
 
 from __future__ import annotations
@@ -21,16 +35,24 @@ from __future__ import annotations
 import math
 
 import jax.numpy as jnp
+import numpy as np
 
 from .. import constants as c
 from .._custom_types import Array, ArrayLike, Float
 from ._pressure import AbstractPressureModel
-from ._pressure_fit import fit_coefficients, fit_evaluate, fit_node_sines, fit_root_argument
+from ._pressure_fit import (
+    fit_coefficients,
+    fit_evaluate_root,
+    fit_node_sines,
+    interpolate_stored_rows,
+    root_monomials,
+)
 
 _HALL = (1.3604, 0.0962, -0.5127, -0.6722, -0.3278)  # A, B, C, D, E of Hall (1975), g = 1.4
-_HALLEY_STEPS = 1  # at the fit nodes (the public inverse takes 2)
-_NU_MARGIN = 1e-9  # [rad] below nu_max the vacuum branch takes over
-_FIT_DEGREE, _FIT_NODES = 12, 13  # the expansion is smoother than the shock: a shorter fit
+_NU_MARGIN = 1e-9  # [rad] the inverse is evaluated below nu_max - _NU_MARGIN
+_FIT_DEGREE, _FIT_NODES = 10, 24  # stored fit of Cp / s (least squares on 24 nodes)
+PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE: tuple[float, float, int] = (math.log(0.15), math.log(59.0), 193)
+"""Grid of the stored expansion fit: (first, last, count) of log(M - 1), uniform (Mach 1.15 to 60)."""
 
 
 def _power(x, e: float):
@@ -38,8 +60,9 @@ def _power(x, e: float):
     if abs(2.0 * e - round(2.0 * e)) < 1e-12 and 0 < e <= 8:  # 1.4 / 0.4 is 3.4999999999999996
         e = round(2.0 * e) / 2.0
         whole = int(e)
-        out = jnp.sqrt(x) if e != whole else jnp.ones_like(x)
-        return out * x**whole if whole else out
+        if e == whole:
+            return x**whole
+        return jnp.sqrt(x) * x**whole if whole else jnp.sqrt(x)
     return x**e
 
 
@@ -67,7 +90,7 @@ def prandtl_meyer_angle(mach: Float[ArrayLike, "*batch"], *, gamma: float = c.GA
     return jnp.where(ok, k * jnp.arctan(u / k) - jnp.arctan(u), 0.0)
 
 
-def _inverse_z(nu, k, hm, numax, steps=_HALLEY_STEPS):
+def _inverse_z(nu, k, hm, numax, steps=2):
     """z = 1/M [-] from nu [rad] (inside (0, nu_max)); k = sqrt((g+1)/(g-1)), hm = (g-1)/2 (arrays allowed).
 
     Hall's start (0.05% in M) and `steps` Halley steps on nu(z) (cubic convergence: one step leaves
@@ -90,7 +113,7 @@ def _inverse_z(nu, k, hm, numax, steps=_HALLEY_STEPS):
     return z
 
 
-def _mach_from_nu(nu, k, hm, numax, steps=_HALLEY_STEPS):
+def _mach_from_nu(nu, k, hm, numax, steps=2):
     """M [-] from nu [rad] (`_inverse_z`)."""
     return 1.0 / _inverse_z(nu, k, hm, numax, steps)
 
@@ -115,20 +138,75 @@ def mach_from_prandtl_meyer(nu: Float[ArrayLike, "*batch"], *, gamma: float = c.
     return _mach_from_nu(nu, k, 0.5 * (gamma - 1.0), numax, steps=2)
 
 
+def expansion_pressure_coefficient(mach, turn, *, gamma: float = c.GAMMA_AIR):
+    """Exact Cp [-] of the isentropic expansion of the free stream at `mach` through `turn` [rad]
+    (two Halley steps of the inverse; the vacuum value -2/(g M^2) where nu(M) + turn >= nu_max).
+
+    Args:
+        mach: free-stream Mach number [-] (>= 1).
+        turn: expansion angle [rad] (>= 0).
+        gamma: ratio of specific heats [-].
+    """
+    k = math.sqrt((gamma + 1.0) / (gamma - 1.0))
+    hm = 0.5 * (gamma - 1.0)
+    numax = prandtl_meyer_max(gamma=gamma)
+    m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0)
+    nu2 = prandtl_meyer_angle(m, gamma=gamma) + turn
+    z2 = _inverse_z(jnp.clip(nu2, 1e-12, numax - _NU_MARGIN), k, hm, numax) ** 2  # 1 / M2^2
+    # (1 + hm M^2) / (1 + hm M2^2) = (1 + hm M^2) z2 / (z2 + hm)
+    ratio = _power((1.0 + hm * m * m) * z2 / (z2 + hm), gamma / (gamma - 1.0))
+    q = 2.0 / (gamma * m * m)
+    return jnp.where(nu2 < numax - _NU_MARGIN, q * (ratio - 1.0), -q)
+
+
+def prandtl_meyer_vacuum_sine(mach, *, gamma: float = c.GAMMA_AIR):
+    """s_end [-]: the sine of the turning angle to vacuum, or 1 when it exceeds 90 deg.
+
+    Args:
+        mach: free-stream Mach number [-].
+        gamma: ratio of specific heats [-].
+    """
+    room = prandtl_meyer_max(gamma=gamma) - prandtl_meyer_angle(jnp.maximum(jnp.asarray(mach, float), 1.0), gamma=gamma)
+    return jnp.where(room < 0.5 * math.pi, jnp.sin(jnp.minimum(room, 0.5 * math.pi)), 1.0)
+
+
+def prandtl_meyer_fit_rows(machs, *, gamma: float = c.GAMMA_AIR):
+    """Rows of the stored expansion fit at Mach numbers `machs`: the `_pressure_fit` monomial
+    coefficients of Cp = s F(2 sqrt(1 - s / s_end) - 1) on s = sin(delta) in [0, s_end], and s_end
+    (`prandtl_meyer_vacuum_sine`) [-], from the exact expansion (`expansion_pressure_coefficient`)
+    at 24 nodes. The generator of `_prandtl_meyer_fit_table` (scripts/gen_prandtl_meyer_fit_table.py).
+
+    Args:
+        machs: Mach numbers [-] (> 1), shape (n,).
+        gamma: ratio of specific heats [-].
+
+    Returns:
+        Array (n, 12) [-].
+    """
+    machs = jnp.asarray(machs, float)
+    s_end = prandtl_meyer_vacuum_sine(machs, gamma=gamma)
+    s_nodes = fit_node_sines(s_end, nodes=_FIT_NODES)
+    turn = jnp.arctan(s_nodes / jnp.sqrt((1.0 - s_nodes) * (1.0 + s_nodes)))  # arcsin (s_nodes < 1)
+    cp = expansion_pressure_coefficient(machs[:, None], turn, gamma=gamma)
+    return jnp.concatenate([fit_coefficients(cp, s_nodes, degree=_FIT_DEGREE), s_end[:, None]], axis=-1)
+
+
+def prandtl_meyer_fit_machs() -> np.ndarray:
+    """The Mach numbers of the stored expansion-fit rows [-] (`PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE`)."""
+    a, b, n = PRANDTL_MEYER_FIT_LOG_MACH_MINUS_ONE
+    return 1.0 + np.exp(np.linspace(a, b, n))
+
+
 class PrandtlMeyer(AbstractPressureModel):
     """Prandtl-Meyer expansion from the free stream for leeward panels (sin(delta) < 0); final.
 
-    Cp of the isentropic expansion through -delta (vacuum Cp = -2/(g M^2) beyond nu_max), 0 on
-    windward panels (combine with a windward model through `ComponentPressureModel`). Values and
-    gradients are finite everywhere, including delta = 0 and the vacuum limit.
+    Cp of the isentropic expansion through -delta (vacuum Cp = -2/(g M^2) beyond nu_max) from the
+    stored fit of the module docstring, 0 on windward panels (combine with a windward model through
+    `ComponentPressureModel`, which shares the one square root). Within 6.5e-6 of the exact
+    expansion at Mach 2-30 (tests/test_exact_gas_dynamics.py). Values and gradients are finite
+    everywhere, including delta = 0, the vacuum limit and 90 deg. The stored fit is for gamma = 1.4.
 
-    Per condition the exact expansion (Hall's start and one Halley step above) is evaluated at the
-    `_pressure_fit` nodes between s = 0 and s_end (the vacuum sine, or 1 when the vacuum lies
-    beyond 90 deg of turning) and fitted; per panel only the fit is evaluated (one square root and
-    one Horner sum of degree 12, 13 nodes), within 1.5e-6 of the exact expansion at Mach 2-30 (1e-4 at Mach 1.5)
-    (tests/test_exact_gas_dynamics.py).
-
-    The per-condition term is (1 / s_end, fit coefficients, s_end, 2/(g M^2)) [-].
+    The per-condition term is (-F coefficients, 1 / s_end, 2/(g M^2)) [-].
 
     Example:
         >>> round(float(PrandtlMeyer()(-math.sin(math.radians(10.0)), 2.0)), 5)
@@ -136,37 +214,37 @@ class PrandtlMeyer(AbstractPressureModel):
     """
 
     def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):
-        """(1 / s_end, fit coefficients, s_end, 2/(g M^2)) [-] per condition."""
+        """(-F coefficients, 1 / s_end, 2/(g M^2)) [-] per condition (stored rows interpolated in log(M - 1))."""
+        if gamma != c.GAMMA_AIR:
+            raise ValueError("the stored Prandtl-Meyer fit is for gamma = 1.4 (regenerate it for another gamma)")
+        from ._prandtl_meyer_fit_table import LOG_MACH_MINUS_ONE, ROWS  # lazy: generated by scripts/gen_prandtl_meyer_fit_table.py
+
         m = jnp.maximum(jnp.asarray(mach, jnp.result_type(mach, float)), 1.0)
-        m2 = m * m
-        k = math.sqrt((gamma + 1.0) / (gamma - 1.0))
-        hm = 0.5 * (gamma - 1.0)
-        numax = prandtl_meyer_max(gamma=gamma)
-        nu1 = prandtl_meyer_angle(m, gamma=gamma)
-        room = numax - nu1  # turning angle to vacuum [rad]
-        s_end = jnp.where(room < 0.5 * math.pi, jnp.sin(jnp.minimum(room, 0.5 * math.pi)), 1.0)
-        s_nodes = fit_node_sines(s_end, nodes=_FIT_NODES)
-        turn = jnp.arctan(s_nodes / jnp.sqrt((1.0 - s_nodes) * (1.0 + s_nodes)))  # arcsin (s_nodes < 1), cheaper
-        nu2 = jnp.clip(nu1[..., None] + turn, 1e-12, numax - _NU_MARGIN)
-        z2 = _inverse_z(nu2, k, hm, numax) ** 2  # 1 / M2^2
-        q = 2.0 / (gamma * m2)
-        # (1 + hm M^2) / (1 + hm M2^2) = (1 + hm M^2) z2 / (z2 + hm)
-        ratio = _power((1.0 + hm * m2)[..., None] * z2 / (z2 + hm), gamma / (gamma - 1.0))
-        cp_nodes = q[..., None] * (ratio - 1.0)
-        return (1.0 / s_end, fit_coefficients(cp_nodes, s_nodes, degree=_FIT_DEGREE), s_end, q)
+        rows, n_coef = np.asarray(ROWS), len(ROWS[0]) - 1
+        if jnp.dtype(m.dtype) == jnp.float64:  # Horner in the root w (`fit_evaluate_root`)
+            rows = np.concatenate([root_monomials(rows[:, :n_coef]), rows[:, n_coef:]], axis=1)
+            row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=0)
+        else:  # Chebyshev in v = 2 w - 1
+            row = interpolate_stored_rows(rows, LOG_MACH_MINUS_ONE, m, n_coef=n_coef)
+        # negated: the panel's s = sin(delta) < 0 is minus the expansion sine, so Cp = s (-F)
+        return (-row[..., :n_coef], 1.0 / row[..., n_coef], 2.0 / (gamma * m * m))
 
     def cp_from_term(self, sin_delta, term):
         """Cp [-] from sin(delta) [-] (expansion where negative) and the per-condition term."""
-        return self.cp_from_root(sin_delta, term, None)
+        return self.cp_from_root(sin_delta, term, jnp.sqrt(self.root_argument(sin_delta, term)))
 
     def root_argument(self, sin_delta, term):
-        """The fit's w^2 [-] (`fit_root_argument`) at the expansion sine."""
-        inv_end, _, s_end, _ = term
-        return fit_root_argument(jnp.minimum(jnp.clip(-jnp.asarray(sin_delta), 0.0, 1.0), s_end), s_end, inv_end)
+        """w^2 = 1 - sin(expansion angle) / s_end [-], kept >= 1e-30 (0 at the vacuum, clamped beyond).
+
+        Written as 1 + sin(delta) / s_end (one fused multiply-add) and a select rather than through
+        `fit_root_argument`: every operation of the lee costs about 1.5 % of the paper kernel.
+        """
+        x = 1.0 + jnp.asarray(sin_delta) * term[1]
+        return jnp.where(x > 1e-30, x, 1e-30)
 
     def cp_from_root(self, sin_delta, term, root):
-        """Cp [-] given root = sqrt(`root_argument`) [-], or None to take it here."""
-        inv_end, coef, s_end, q = term
-        s = jnp.clip(-jnp.asarray(sin_delta), 0.0, 1.0)  # sine of the expansion angle
-        cp_fit = fit_evaluate(jnp.minimum(s, s_end), s_end, inv_end, coef, w=root)
-        return jnp.where(s < s_end, cp_fit, -q)
+        """Cp [-] given root = sqrt(`root_argument`) [-]."""
+        coef, inv_end, q = term
+        s = jnp.asarray(sin_delta)
+        expanding = 1.0 + s * inv_end > 0.0  # short of the vacuum (the same w^2 as `root_argument`)
+        return jnp.where(s < 0.0, jnp.where(expanding, fit_evaluate_root(s, coef, root), -q), 0.0)
