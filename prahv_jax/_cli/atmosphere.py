@@ -14,7 +14,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("--altitude-km", type=finite_float, required=True, help="geometric altitude [km] (0..86)")
     add_json_flag(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, _fast_exit=True)  # no interpreter teardown at exit (prahv_jax.cli)
 
 
 def run(args) -> dict:

@@ -35,7 +35,7 @@ def register(subparsers) -> None:
                    help="with --surface: PRAHV mesh resolution (default coarse)")
     add_force_flag(p)
     add_json_flag(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, _fast_exit=True)  # no interpreter teardown at exit (prahv_jax.cli)
 
 
 def run(args) -> dict:

@@ -50,7 +50,7 @@ def register(subparsers) -> None:
     )
     add_condition_flags(p, defaults=False)
     add_json_flag(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, _fast_exit=True)  # no interpreter teardown at exit (prahv_jax.cli)
 
 
 def run(args) -> dict:
