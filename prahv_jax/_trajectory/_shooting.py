@@ -22,11 +22,12 @@ Every nonlinear quantity comes from one per-segment function of a few local inpu
 (node state, t_f, p, the segment's control values and end spline moments) and one end function of
 ``(x_N, t_f, p)`` (Mayer cost, end conditions), so the Jacobian and the exact Lagrangian Hessian
 are assembled from small blocks, ``H = sum_k A_k^T H_k A_k + B^T H_end B``. The per-segment
-derivatives come from forward sensitivity integration (first- and second-order variational
-equations on the same fixed Tsit5 steps, the exact derivative of the discrete flow); the end
+derivatives are those of the discrete flow (the same fixed Tsit5 steps): first-order tangents and
+adjoints of the steps from the field's Jacobians at the saved stage states, and the
+Lagrangian-weighted Hessians by the second-order adjoint identity (`segment_derivatives`); the end
 function's by nested autodiff.
 
-Size (~590 lines): the layout, the segment integration with its sensitivities and the NLP assembly
+Size (~630 lines): the layout, the segment integration with its sensitivities and the NLP assembly
 are one transcription used only together. Its solve drivers, `solve_ocp` / `solve_ocp_batch`, are in
 `_ocp_solve.py`.
 """
@@ -316,26 +317,28 @@ class ShootingTranscription(eqx.Module):
     def segment_derivatives(self, w: Float[Array, "seg n_local"], weights: Float[Array, "seg n_out"]):
         """Outputs of every segment, their Jacobians in the local inputs, and the Hessians of the weighted outputs.
 
-        The exact derivatives of the discrete flow (the fixed Tsit5 steps), computed in five passes
-        so that only the plain integration runs step after step:
+        The exact derivatives of the discrete flow (the fixed Tsit5 steps), in five passes of which
+        only the plain integration and two linear sweeps run step after step:
 
         1. the plain integration, saving the stage states (`tsit5_fixed_steps` with ``save_stages``);
-        2. at all stage states at once (one batched call, not inside the step loop) the value,
-           Jacobian and Hessian of the normalised field in its few arguments ``xi = [t, x, u, p,
-           t_f / N]``, and likewise of the path constraints at the step points
-           (`value_jacobian_hessian`); the arguments are linear in the state and the local inputs
+        2. at all stage states at once (one batched call, not inside the step loop) the value and
+           Jacobian of the field in its few arguments ``xi = [t, x, u, p]`` (forward mode,
+           `value_and_jacobian`; the normalised field is ``s rates(xi)`` with the time scale
+           ``s = t_f / N``, differentiated by hand), and likewise of the path constraints at the
+           step points; the arguments are linear in the state and the local inputs
            (``xi' = P Y' + Q``: a selection of the state, the spline controls, time and scale);
         3. the first-order tangents of the steps from those Jacobians (`tsit5_tangents`, linear
-           algebra only), giving the output Jacobians;
-        4. the adjoints of the weighted outputs through the same linearisation (`tsit5_adjoints`);
-        5. the Hessian of ``weights . outputs`` as the second-order adjoint identity: every
-           nonlinear evaluation contributes its input tangents' congruence with its adjoint-weighted
-           Hessian, ``H = sum_stages xi'^T (kbar . d2f) xi' + sum_points xi'^T (weights . d2g) xi'``
-           (everything else in the flow is linear).
+           algebra only): the output Jacobians;
+        4. the adjoints of ``weights . outputs`` through the same linearisation (`tsit5_adjoints`);
+        5. the Hessian of ``weights . outputs`` by the second-order adjoint identity: every
+           nonlinear evaluation contributes the congruence of its input tangents with its
+           adjoint-weighted Hessian, ``H = sum_stages xi'^T (kbar . d2f) xi' + sum_points xi'^T
+           (weights . d2g) xi'`` (everything else in the flow is linear), each weighted Hessian by
+           forward over reverse mode at all points at once (`weighted_hessian`).
 
-        This replaced the forward propagation of second-order sensitivities (an (n_y, p, p) state
-        tensor per segment through every Runge-Kutta stage, whose memory traffic dominated each
-        derivative evaluation); see benchmarks/README.md.
+        This replaced the forward propagation of second-order sensitivities (an (n_y, p, p) tensor
+        per segment carried through every Runge-Kutta stage, whose memory traffic dominated: 11-12
+        ms per evaluation of the glide's derivatives against 3.5 ms now, benchmarks/README.md).
 
         Args:
             w: local inputs of every segment (seg, n_local) [scaled].
@@ -348,6 +351,7 @@ class ShootingTranscription(eqx.Module):
         """
         p_ = self.problem
         nl, n_seg, n_x, n_y, n_st = self.n_local, self.n_segments, self.n_x, self.n_x + self.n_q, self.n_steps
+        n_pt = self.n_path  # explicit sizes below: n_path may be 0
         dtype = w.dtype
         ks = jnp.arange(n_seg, dtype=dtype)
         out_scale = jnp.asarray(np.concatenate([p_.state_scale, np.full(self.n_q, p_.objective_scale)]), dtype)
@@ -384,11 +388,11 @@ class ShootingTranscription(eqx.Module):
         t_s = q_s.at[..., sel, :].add(y1_stage[..., :n_x, :])  # xi' at the stages (seg, N, S, d, nl)
         t_g = q_g.at[..., sel, :].add(y1_step[..., :n_x, :])  # xi' at the step points (seg, N, d_g, nl)
         jac_g = jnp.einsum("...cd,...dl->...cl", jg, t_g)  # (seg, N, n_path, nl)
-        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, -1)], axis=1)
-        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, -1, nl)], axis=1)
+        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, n_st * n_pt)], axis=1)
+        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, n_st * n_pt, nl)], axis=1)
         # 4. adjoints of weights . outs
         w_end = weights[:, :n_y] / out_scale
-        w_g = weights[:, n_y:].reshape(n_seg, n_st, g.shape[-1])  # explicit: n_path may be 0
+        w_g = weights[:, n_y:].reshape(n_seg, n_st, n_pt)
         direct = jnp.zeros((n_seg, n_st, n_y), dtype).at[..., :n_x].set(jnp.einsum("snc,sncx->snx", w_g, jg[..., sel]))
         direct = direct.at[:, -1].add(w_end)
         kbar = jax.vmap(tsit5_adjoints)(jf_y, direct)  # (seg, N, S, n_y)
@@ -400,7 +404,7 @@ class ShootingTranscription(eqx.Module):
         wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
                               jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path_of_inputs, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
-                                                                                 w_g.reshape(n_seg * n_st, w_g.shape[-1]))
+                                                                                 w_g.reshape(n_seg * n_st, n_pt))
         hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
         hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
