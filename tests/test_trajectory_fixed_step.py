@@ -38,3 +38,30 @@ def test_fifth_order_on_linear_flow_and_reverse_mode():
     # derivative of the discrete flow in y0 by reverse mode equals forward mode
     f = lambda y0: tsit5_fixed_steps(lambda t, y, a: -2.0 * y * (1.0 + t), y0, 5)[-1, 0]
     assert_allclose(jax.grad(f)(jnp.ones(1)), jax.jacfwd(f)(jnp.ones(1)), rtol=1e-14)
+
+
+def test_tangent_and_adjoint_sweeps_equal_autodiff_of_the_steps():
+    """`tsit5_tangents` / `tsit5_adjoints` on the field's Jacobians at the saved stages equal
+    forward and reverse mode through `tsit5_fixed_steps` (the discrete flow)."""
+    from prahv_jax._trajectory._fixed_step import N_STAGES, stage_times, tsit5_adjoints, tsit5_tangents
+
+    n = 5
+
+    def field(t, y, p):  # y' = f(t, y; p), two states, two parameters
+        return jnp.stack([y[1] * p[0], -jnp.sin(y[0]) + p[1] * jnp.cos(2.0 * t) - 0.1 * y[1] ** 2])
+
+    p = jnp.array([1.3, 0.4])
+    y0 = jnp.array([0.7, -0.2])
+    flow = lambda pp: tsit5_fixed_steps(lambda t, y, a: field(t, y, pp), y0, n)
+    ys, stages = tsit5_fixed_steps(lambda t, y, a: field(t, y, p), y0, n, save_stages=True)
+    times = (np.arange(n)[:, None] + stage_times()[None, :]) / n
+    jac_y = jax.vmap(jax.vmap(lambda t, y: jax.jacfwd(field, 1)(t, y, p)))(jnp.asarray(times), stages)
+    jac_p = jax.vmap(jax.vmap(lambda t, y: jax.jacfwd(field, 2)(t, y, p)))(jnp.asarray(times), stages)
+    assert jac_y.shape == (n, N_STAGES, 2, 2)
+    _, tangents = tsit5_tangents(jac_y, jac_p, jnp.zeros((2, 2)))
+    assert_allclose(tangents, jax.jacfwd(flow)(p), rtol=1e-13, atol=1e-15)
+    # L = sum_n c_n . y_{n+1}: dL/dp = sum over stages of kbar . df/dp
+    c = jax.random.normal(jax.random.PRNGKey(0), (n, 2))
+    kbar = tsit5_adjoints(jac_y, c)
+    grad = jnp.einsum("nio,niop->p", kbar, jac_p)
+    assert_allclose(grad, jax.grad(lambda pp: jnp.sum(c * flow(pp)))(p), rtol=1e-13, atol=1e-15)
