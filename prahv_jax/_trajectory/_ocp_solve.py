@@ -241,6 +241,11 @@ def solve_ocp_batch(
     return sols
 
 
+_BETTER = 1e-6
+"""A back sweep keeps a re-solve whose objective is lower by more than this, relative [-] (the solver's
+tolerances: smaller differences are two roundings of one optimum, not another branch)."""
+
+
 class _Lane(NamedTuple):
     """What one lane of `solve_ocp_queue` is solving: the problem index, how it started (warm from the
     converged problem `source`, or cold) and the back sweep it belongs to (None: the first pass)."""
@@ -330,7 +335,7 @@ def solve_ocp_queue(
     per problem (branches), and continuation follows the branch it is on past the point where
     another becomes better; ``sweep_back`` > 0 then sweeps back from each end of the list towards
     the cold starts, re-solving each problem warm from its neighbour on that side and keeping the
-    lower objective, until ``sweep_back`` problems in a row did not improve. Without it every problem starts cold,
+    lower objective (lower by more than 1e-6 relative), until ``sweep_back`` problems in a row did not improve. Without it every problem starts cold,
     exactly as in `solve_ocp_batch` (the same iterates up to rounding).
 
     Args:
@@ -497,7 +502,7 @@ def solve_ocp_queue(
             sw = sweeps[item.sweep]
             best = results[i]
             better = bool(res.converged) and (best is None or not best.converged
-                                              or sol.objective < best.objective - 1e-9 * max(1.0, abs(best.objective)))
+                                              or sol.objective < best.objective - _BETTER * max(1.0, abs(best.objective)))
             if better:
                 converged_res[i], results[i] = res, sol
                 failed.pop(i, None)
