@@ -367,7 +367,8 @@ def solve_ocp_queue(
         of the whole queue [s].
 
     Raises:
-        PrahvInputError: no problems, problems of different structure, bad lanes / every.
+        PrahvInputError: no problems, problems of different structure, bad lanes / every /
+            starts / sweep_back / warm_barrier.
 
     Example:
         >>> sols = solve_ocp_queue([prob_a, prob_b], continuation=True)  # doctest: +SKIP
