@@ -230,7 +230,7 @@ _PUBLIC: dict[str, dict[str, str]] = {
         "OCPSolution": "._trajectory._ocp_solve",
         "solve_ocp": "._trajectory._ocp_solve",
         "solve_ocp_batch": "._trajectory._ocp_solve",
-        "solve_ocp_queue": "._trajectory._ocp_solve",
+        "solve_ocp_queue": "._trajectory._ocp_queue",
         "glide_ocp": "._trajectory._glide_ocp",
         "shuttle_reentry_problem": "._trajectory._shuttle",
         "shuttle_guess": "._trajectory._shuttle",

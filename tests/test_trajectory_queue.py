@@ -10,7 +10,8 @@ import pytest
 
 from prahv_jax import PrahvInputError
 from prahv_jax._trajectory._compile_cache import ProgramCache
-from prahv_jax._trajectory._ocp_solve import solve_ocp_batch, solve_ocp_queue
+from prahv_jax._trajectory._ocp_queue import solve_ocp_queue
+from prahv_jax._trajectory._ocp_solve import solve_ocp_batch
 
 from prahv_jax._trajectory._ocp import OptimalControlProblem, Variable
 from tests.test_trajectory_ocp import _double_integrator, _test_problem

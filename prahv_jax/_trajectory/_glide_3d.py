@@ -41,7 +41,8 @@ from ._ocp import OCPGuess, OptimalControlProblem, Variable
 from ._problem import GlideProblem
 from ._scaling import ALPHA_SCALE, DIST_SCALE, H_SCALE, T_F_BOUNDS, T_SCALE, V_SCALE
 from ._compile_cache import ProgramCache
-from ._ocp_solve import OCPSolution, solve_ocp, solve_ocp_batch, solve_ocp_queue
+from ._ocp_queue import solve_ocp_queue
+from ._ocp_solve import OCPSolution, solve_ocp, solve_ocp_batch
 from ._solver import SolverOptions
 
 GLIDE_3D_BANK_LIMIT_DEG: float = 80.0
