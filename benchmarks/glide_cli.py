@@ -13,6 +13,9 @@ Usage::
     python benchmarks/glide_cli.py [--model paper] [--case "B(30,10-5,5)"] [--runs 3] [--fresh] [-- extra glide options]
 
 Prints one JSON line per run: ``run``, ``wall_s``, ``cpu_s``, ``load_average`` (1 min, at the start), ``exit``,
+``main_thread_run_delay_s`` (how long the command's main thread waited for a CPU while runnable, from Linux
+schedstat) and ``wall_less_run_delay_s`` (wall minus that: on a shared machine an upper bound of the idle
+wall time, since waits on the command's other threads, themselves delayed, stay in it),
 ``converged``, ``path_length_m``, ``panel_resim_path_length_m`` (panel only), ``timings`` (the command's
 stages: start-up, imports, model, problem, solve and verification with the solver's load/compile and run
 and the re-simulation, panel check, report; wall and CPU seconds; the CPU of a stage includes the
@@ -28,26 +31,52 @@ import resource
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+
+
+def _main_thread_run_delay(pid: int) -> float | None:
+    """Seconds the process's main thread has waited for a CPU while runnable (Linux schedstat) [s]."""
+    try:
+        with open(f"/proc/{pid}/task/{pid}/schedstat") as f:
+            return int(f.read().split()[1]) * 1e-9
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _run_once(cmd: list[str], env: dict) -> dict:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
+    delay = None
     with tempfile.TemporaryDirectory(prefix="prahv-glide-cli-cwd-") as cwd:
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=cwd)
+        with subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd) as proc:
+            # the main thread's run delay, sampled every 20 ms until the command ends (the last sample
+            # is at most 20 ms old); the pipes are drained on threads meanwhile
+            texts: dict[str, str] = {}
+            pumps = [threading.Thread(target=lambda k=k, f=f: texts.__setitem__(k, f.read()))
+                     for k, f in (("out", proc.stdout), ("err", proc.stderr))]
+            for t in pumps:
+                t.start()
+            while proc.poll() is None:
+                delay = _main_thread_run_delay(proc.pid) or delay
+                time.sleep(0.02)
+            for t in pumps:
+                t.join()
+    stdout, stderr = texts.get("out", ""), texts.get("err", "")
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     try:
-        out = json.loads(proc.stdout.strip().splitlines()[-1])
+        out = json.loads(stdout.strip().splitlines()[-1])
     except (IndexError, json.JSONDecodeError):
         out = {}
     return {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3), "load_average": load, "exit": proc.returncode,
+            "main_thread_run_delay_s": None if delay is None else round(delay, 3),
+            "wall_less_run_delay_s": None if delay is None else round(wall - delay, 3),
             "converged": out.get("converged"), "path_length_m": out.get("path_length_m"),
             "panel_resim_path_length_m": out.get("panel_resim_path_length_m"), "timings": out.get("timings"),
-            "stderr_tail": proc.stderr.strip().splitlines()[-3:] if proc.returncode else None}
+            "stderr_tail": stderr.strip().splitlines()[-3:] if proc.returncode else None}
 
 
 def _versions() -> dict:
