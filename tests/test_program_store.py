@@ -69,7 +69,7 @@ def test_executables_are_stored_prefetched_and_rebuilt_fresh(tmp_path):
     assert fourth["prefetched"] == 1
     for out in (first, second, third, fourth):
         np.testing.assert_allclose(out["chol"], expected, rtol=1e-12)
-        assert out["sum"] == np.sum(m)
+        np.testing.assert_allclose(out["sum"], np.sum(m), rtol=1e-14)  # XLA's summation order, not NumPy's
 
 
 def test_hint_record_is_rewritten_only_when_a_run_departs_from_it(tmp_path):
