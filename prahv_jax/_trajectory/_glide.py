@@ -219,13 +219,9 @@ def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn
     if every < 1:
         raise PrahvInputError(f"progress_every must be >= 1, got {every}")
 
-    # the state's leaf shapes, from `init` with stand-in values of the right shapes (no trace of the problem)
+    # the state's leaf shapes (no trace of the problem)
     n_eq, n_ineq = tr_sizes
-
-    def stand_in(z):
-        return jnp.zeros((), z.dtype), jnp.zeros((n_eq,), z.dtype), jnp.zeros((n_ineq,), z.dtype)
-
-    shapes = jax.eval_shape(lambda z0, lam0, mu0: options.init(stand_in, z0, lam0, mu0), *start)
+    shapes = options.state_shapes(*start, n_eq=n_eq, n_ineq=n_ineq)
     leaves = [np.zeros(a.shape, a.dtype) for a in jax.tree_util.tree_leaves(shapes)]  # host zeros: no eager programs
 
     def parts(d):
@@ -241,11 +237,10 @@ def _solve_in_rounds(programs: ProgramCache, static, options: SolverOptions, dyn
 
     def run(d, z0, lam0, mu0, leaves, first, n):
         t, values, ders = parts(d)
-        treedef = jax.tree_util.tree_structure(jax.eval_shape(lambda: options.init(stand_in, z0, lam0, mu0)))
+        treedef = jax.tree_util.tree_structure(options.state_shapes(z0, lam0, mu0, n_eq=n_eq, n_ineq=n_ineq))
         # the start (one evaluation of the problem) only on the first round
         st = jax.lax.cond(first, lambda: init(d, z0, lam0, mu0), lambda: jax.tree_util.tree_unflatten(treedef, leaves))
-        st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < n),
-                                   lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0, n.dtype)))
+        st = options.steps(values, ders, st, n)
         done = options.terminate(st)[0]
         blank = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), jax.eval_shape(lambda: finish(t, st)))
         out = jax.lax.cond(done, lambda: finish(t, st), lambda: blank)  # the result, once: on the last round

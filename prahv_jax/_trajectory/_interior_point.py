@@ -253,6 +253,23 @@ class InteriorPoint(eqx.Module):
             result=result,
         )
 
+    def steps(self, values: Callable, derivatives: Callable, state: IPState, max_steps) -> IPState:
+        """Up to `max_steps` (an int, may be traced) [-] ``step`` calls from `state` while ``terminate``
+        says go on: one round of `solve`'s loop, for host-driven solves (progress, a work queue)."""
+        state, _ = jax.lax.while_loop(lambda c: (~self.terminate(c[0])[0]) & (c[1] < max_steps),
+                                      lambda c: (self.step(values, derivatives, c[0]), c[1] + 1),
+                                      (state, jnp.zeros((), jnp.int32)))
+        return state
+
+    def state_shapes(self, z0, lam0=None, mu0=None, *, n_eq: int, n_ineq: int) -> IPState:
+        """``init``'s state as `jax.ShapeDtypeStruct` leaves for a start (arrays or shapes) and n_eq / n_ineq
+        constraint rows [-], without the problem: ``init`` traced abstractly on a stand-in of ``values``."""
+
+        def stand_in(z):
+            return jnp.zeros((), z.dtype), jnp.zeros((n_eq,), z.dtype), jnp.zeros((n_ineq,), z.dtype)
+
+        return jax.eval_shape(lambda z, lam, mu: self.init(stand_in, z, lam, mu), z0, lam0, mu0)
+
     def solve(self, values: Callable, derivatives: Callable, z0, lam0=None, mu0=None) -> NLPResult:
         """``init``, ``step`` until ``terminate``, ``postprocess``: one `jax.lax.while_loop`.
 

@@ -64,8 +64,7 @@ def _queue_program(static, options: SolverOptions, warm_options: SolverOptions, 
             return jax.tree_util.tree_map(lambda a, b: jnp.where(warm, a, b), hot, cold)
 
         st = jax.lax.cond(fresh, start, lambda: jax.tree_util.tree_unflatten(treedef, leaves))
-        st, _ = jax.lax.while_loop(lambda c: (~options.terminate(c[0])[0]) & (c[1] < every),
-                                   lambda c: (options.step(values, ders, c[0]), c[1] + 1), (st, jnp.asarray(0)))
+        st = options.steps(values, ders, st, every)
         res = options.postprocess(st)
         info = (st.iteration, st.violation, st.restoration)
         return jax.tree_util.tree_leaves(st), options.terminate(st)[0], result_leaves(res), t.trajectory(res.z), info
@@ -198,13 +197,11 @@ def solve_ocp_queue(
     dyns = [jax.tree_util.tree_map(np.asarray, d) for d, _ in parts]
     dtype = cold_z[0].dtype
 
-    def stand_in(z):
-        return jnp.zeros((), z.dtype), jnp.zeros((tr0.n_eq,), z.dtype), jnp.zeros((tr0.n_ineq,), z.dtype)
-
-    shapes = jax.eval_shape(lambda z: options.init(stand_in, z), jax.ShapeDtypeStruct(cold_z[0].shape, dtype))
+    shapes = options.state_shapes(jax.ShapeDtypeStruct(cold_z[0].shape, dtype), n_eq=tr0.n_eq, n_ineq=tr0.n_ineq)
     treedef = jax.tree_util.tree_structure(shapes)
     sharding = _lane_sharding(int(lanes))
-    put = (lambda x: jnp.asarray(x)) if sharding is None else (lambda x: jax.device_put(x, sharding))
+    def put(x):  # device_put: a host value in without an eager program (jnp.asarray compiles one per call shape)
+        return jax.device_put(x, sharding)
 
     # the lanes' inputs (host copies; a new problem overwrites its lane's row)
     z0_b = np.stack([cold_z[0]] * lanes)
