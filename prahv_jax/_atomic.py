@@ -50,8 +50,13 @@ def atomic_path(path: str | os.PathLike):
     """Context manager yielding a temporary path; on success it is renamed onto `path`.
 
     Example:
-        >>> with atomic_path("out.nc") as tmp:
-        ...     dataset.to_netcdf(tmp)
+        >>> import pathlib, shutil, tempfile
+        >>> folder = pathlib.Path(tempfile.mkdtemp())
+        >>> with atomic_path(folder / "out.txt") as tmp:  # write the temporary file ...
+        ...     _ = tmp.write_text("done")
+        >>> (folder / "out.txt").read_text()  # ... renamed onto the target once the block ends
+        'done'
+        >>> shutil.rmtree(folder)
     """
     target = Path(path)
     _check_writable_location(target)

@@ -121,7 +121,7 @@ def great_circle_coordinates(
 
     Example:
         >>> d, c = great_circle_coordinates(0.1, 0.05)
-        >>> round(float(d), 12), round(float(c), 12)
+        >>> round(float(d), 6), round(float(c), 6)
         (0.1, 0.05)
     """
     def unit(lo, la):

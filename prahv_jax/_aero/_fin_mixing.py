@@ -62,8 +62,8 @@ def fins_from_channels(
     """Fin deflections (delta_1..delta_4) [rad] of pitch, yaw and roll channel deflections [rad].
 
     Example:
-        >>> fins_from_channels(0.1).tolist()  # the paper's elevator of 0.1 rad
-        [0.1, 0.0, -0.1, 0.0]
+        >>> print(fins_from_channels(0.1))  # the paper's elevator of 0.1 rad
+        [ 0.1  0.  -0.1  0. ]
     """
     ch = jnp.stack(jnp.broadcast_arrays(*(jnp.asarray(x, float) for x in (pitch, yaw, roll))), axis=-1)
     return ch @ jnp.asarray(MIX.T, ch.dtype)
@@ -75,8 +75,8 @@ def channels_from_fins(fins: Float[ArrayLike, "*batch 4"]) -> Float[Array, "*bat
     The squeeze combination (delta_1 - delta_2 + delta_3 - delta_4) is dropped.
 
     Example:
-        >>> channels_from_fins([0.1, 0.0, -0.1, 0.0]).tolist()
-        [0.1, 0.0, 0.0]
+        >>> print(channels_from_fins([0.1, 0.0, -0.1, 0.0]))
+        [0.1 0.  0. ]
     """
     f = jnp.asarray(fins, float)
     return f @ jnp.asarray(UNMIX.T, f.dtype)

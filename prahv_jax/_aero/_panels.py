@@ -111,8 +111,8 @@ def make_panel_set(
 
     Example:
         >>> tri = jnp.array([[[0., 0, 0], [0, 1, 0], [1, 0, 0]]])  # normal -z
-        >>> make_panel_set(tri, jnp.zeros(3), s_ref=1.0, l_ref=1.0).nz
-        Array([-1.], dtype=float64)
+        >>> print(make_panel_set(tri, jnp.zeros(3), s_ref=1.0, l_ref=1.0).nz)
+        [-1.]
     """
     area_vec, centroid = triangle_vectors(triangles)
     area = safe_norm(area_vec)

@@ -52,8 +52,8 @@ def stagnation_pressure_coefficient(
         K [-]: 1.831671 at Mach 10, 1.837443 at Mach 20, 1.839371 as M -> infinity (gamma 1.4).
 
     Example:
-        >>> float(stagnation_pressure_coefficient(10.0))
-        1.8316709...
+        >>> round(float(stagnation_pressure_coefficient(10.0)), 6)
+        1.831671
     """
     m = jnp.asarray(mach)
     m = jnp.where(m >= 1.0, m, 1.0)
@@ -315,8 +315,8 @@ class ModifiedNewtonian(AbstractNewtonian):
     """Modified Newtonian (Lees): Cp = K(M) sin^2(delta) on windward panels, 0 leeward.
 
     Example:
-        >>> float(ModifiedNewtonian()(1.0, 10.0))
-        1.8316709...
+        >>> round(float(ModifiedNewtonian()(1.0, 10.0)), 6)  # K(10) at normal incidence
+        1.831671
     """
 
     def condition_term(self, mach, *, gamma: float = c.GAMMA_AIR):

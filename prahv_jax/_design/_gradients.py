@@ -103,8 +103,8 @@ def design_vector(
         x_cg: centre of mass as a fraction of the body length [-].
 
     Example:
-        >>> design_vector(["n", "x_cg"])
-        Array([0.75, 0.7 ], dtype=float64)
+        >>> print(design_vector(["n", "x_cg"]))
+        [0.75 0.7 ]
     """
     base = GeometryParams() if base is None else base
     names = check_design_names(names)
@@ -131,8 +131,8 @@ def design_geometry(
 
     Example:
         >>> p, xcg = design_geometry(jnp.array([0.7]), ["n"])
-        >>> float(p.n), float(xcg)
-        (0.7, 0.7)
+        >>> print(p.n, xcg)
+        0.7 0.7
     """
     base = GeometryParams() if base is None else base
     x = jnp.asarray(x, dtype=float)

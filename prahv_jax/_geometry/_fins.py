@@ -130,8 +130,8 @@ def hinge_point(params: GeometryParams) -> Float[Array, "3"]:
     """A point on the elevator hinge line (parallel to y through (hinge_x, 0, 0)) [m].
 
     Example:
-        >>> hinge_point(GeometryParams())
-        Array([6.8, 0. , 0. ], dtype=float64)
+        >>> print(hinge_point(GeometryParams()))
+        [6.8 0.  0. ]
     """
     zero = jnp.zeros((), dtype=float)
     return jnp.stack([jnp.asarray(params.hinge_x, dtype=float), zero, zero])

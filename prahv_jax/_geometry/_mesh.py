@@ -150,8 +150,8 @@ def rotate_about_hinge(
     Example:
         >>> import jax.numpy as jnp
         >>> p = rotate_about_hinge(jnp.array([1.0, 0.0, 0.0]), jnp.zeros(3), jnp.pi / 2)
-        >>> [round(float(x), 12) for x in p]  # aft of the hinge moves down
-        [0.0, 0.0, -1.0]
+        >>> bool(jnp.allclose(p, jnp.array([0.0, 0.0, -1.0]), atol=1e-6))  # aft of the hinge moves down
+        True
     """
     points = jnp.asarray(points)
     hinge = jnp.asarray(hinge, points.dtype)

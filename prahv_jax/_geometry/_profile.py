@@ -153,8 +153,8 @@ def profile_radius(params: GeometryParams, x: Float[ArrayLike, "*s"]) -> Float[A
 
     Example:
         >>> import jax.numpy as jnp
-        >>> profile_radius(GeometryParams(), jnp.array([0.8856, 5.0]))  # R1, R2
-        Array([0.243 , 0.4903], dtype=float64)
+        >>> print(profile_radius(GeometryParams(), jnp.array([0.8856, 5.0])))  # R1, R2
+        [0.243  0.4903]
     """
     s = nose_shape(params)
     x = jnp.asarray(x, dtype=float)
@@ -204,7 +204,7 @@ def profile_stations(params: GeometryParams, n_axial: int) -> tuple[Float[Array,
 
     Example:
         >>> x, r = profile_stations(GeometryParams(), 30)
-        >>> float(x[-1]), float(r[-1])
+        >>> round(float(x[-1]), 6), round(float(r[-1]), 6)
         (7.2, 0.4903)
     """
     n_cap, n_nose, n_fr, n_cy = segment_counts(n_axial)

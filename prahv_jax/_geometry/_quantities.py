@@ -62,8 +62,8 @@ def triangle_geometry(triangles: Float[Array, "tri 3 3"]) -> PanelGeometry:
     Example:
         >>> import jax.numpy as jnp
         >>> g = triangle_geometry(jnp.array([[[0., 0, 0], [1, 0, 0], [0, 1, 0]]]))
-        >>> g.normals, g.areas
-        (Array([[0., 0., 1.]], dtype=float64), Array([0.5], dtype=float64))
+        >>> print(g.normals, g.areas)
+        [[0. 0. 1.]] [0.5]
     """
     area_vec, centroid = triangle_vectors(triangles)
     area = safe_norm(area_vec)
@@ -90,8 +90,8 @@ def signed_volume(triangles: Float[Array, "tri 3 3"]) -> Scalar:
         >>> import jax.numpy as jnp
         >>> tet = jnp.array([[[0., 0, 0], [0, 1, 0], [1, 0, 0]], [[0., 0, 0], [1, 0, 0], [0, 0, 1]],
         ...                  [[0., 0, 0], [0, 0, 1], [0, 1, 0]], [[1., 0, 0], [0, 1, 0], [0, 0, 1]]])
-        >>> float(signed_volume(tet))
-        0.16666666666666666
+        >>> round(float(signed_volume(tet)), 6)  # 1/6
+        0.166667
     """
     v0, v1, v2 = triangles[..., 0, :], triangles[..., 1, :], triangles[..., 2, :]
     return jnp.sum(v0 * jnp.cross(v1, v2)) / 6.0

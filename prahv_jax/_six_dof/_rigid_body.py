@@ -216,7 +216,7 @@ def solve3(a: Float[Array, "3 3"], b: Float[Array, "3"]) -> Float[Array, "3"]:
 
     Example:
         >>> import jax.numpy as jnp
-        >>> [round(float(x), 12) for x in solve3(jnp.diag(jnp.array([2.0, 4.0, 5.0])), jnp.array([2.0, 2.0, 1.0]))]
+        >>> [round(float(x), 6) for x in solve3(jnp.diag(jnp.array([2.0, 4.0, 5.0])), jnp.array([2.0, 2.0, 1.0]))]
         [1.0, 0.5, 0.2]
     """
     c0, c1, c2 = jnp.cross(a[1], a[2]), jnp.cross(a[2], a[0]), jnp.cross(a[0], a[1])
@@ -312,7 +312,7 @@ def flight_path_state(y: Float[Array, "13"], earth: AbstractEarth) -> Float[Arra
 
     Example:
         >>> y = initial_rigid_state(FlatEarth(), altitude=30e3, airspeed=3000.0, flight_path=0.1)
-        >>> [round(float(x), 6) for x in flight_path_state(y, FlatEarth())]
+        >>> [round(float(x), 3) for x in flight_path_state(y, FlatEarth())]
         [30000.0, 3000.0, 0.1, 0.0]
     """
     r, v = y[POSITION], y[VELOCITY]

@@ -66,8 +66,8 @@ def reference_cg_offset(x_cg: float, *, params=None, resolution: str = "coarse")
     on the axis), body axes [m] (3); x_cg [-] is a fraction of the body length.
 
     Example:
-        >>> [round(float(x), 6) for x in reference_cg_offset(geometric_x_cg())]
-        [0.0, 0.0, -0.0]
+        >>> bool(np.allclose(reference_cg_offset(geometric_x_cg()), 0.0, atol=1e-6))  # the centre of mass is the reference
+        True
     """
     mesh = build_mesh(GeometryParams() if params is None else params, resolution=resolution)
     cg = np.asarray(mass_properties(mesh, 1.0).center_of_mass)
