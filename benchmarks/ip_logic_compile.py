@@ -1,6 +1,6 @@
 """Trace, lowering and XLA compile of the interior-point logic alone, on a quadratic model of the glide NLP.
 
-``python benchmarks/ip_logic_compile.py [--case "B(30,10-5,5)"] [--repeat 10]``
+``python benchmarks/ip_logic_compile.py [--case "B(30,10-5,5)"] [--repeat 10] [--level 0|1]``
 
 The model has the sizes of the Table 3 transcription (n = 75, m_eq = 34, m_ineq = 1304): the
 glide's values and derivatives at the initial guess, extended linearly (constraints) and
@@ -31,6 +31,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="B(30,10-5,5)")
     ap.add_argument("--repeat", type=int, default=10)
+    ap.add_argument("--level", type=int, default=1, choices=(0, 1),
+                    help="XLA optimisation level: 1 the solver's options (default), 0 the first tier's (XLA_FIRST_TIER_OPTIONS)")
     args = ap.parse_args(argv)
 
     import equinox as eqx
@@ -39,7 +41,7 @@ def main(argv=None):
 
     jax.config.update("jax_enable_x64", True)
     from prahv_jax import paper_model
-    from prahv_jax._trajectory._compile_cache import compile_lowered
+    from prahv_jax._trajectory._compile_cache import XLA_COMPILER_OPTIONS, XLA_FIRST_TIER_OPTIONS, compile_lowered
     from prahv_jax._trajectory._problem import glide_problem
     from prahv_jax._trajectory._solver import NLPDerivatives, SolverOptions, interior_point
     from prahv_jax._trajectory._transcription import Transcription
@@ -66,7 +68,7 @@ def main(argv=None):
     c1, w1 = time.process_time(), time.perf_counter()
     lowered = traced.lower()
     c2, w2 = time.process_time(), time.perf_counter()
-    compiled = compile_lowered(lowered)
+    compiled = compile_lowered(lowered, options=XLA_FIRST_TIER_OPTIONS if args.level == 0 else XLA_COMPILER_OPTIONS)
     c3, w3 = time.process_time(), time.perf_counter()
     res = jax.block_until_ready(compiled(model, z0))
     times = []
@@ -77,7 +79,7 @@ def main(argv=None):
     hlo = compiled.as_text()
     kernels = _kernels(hlo)
     print(json.dumps({
-        "benchmark": "ip_logic_compile", "case": args.case, "n": int(z0.shape[0]), "n_eq": tr.n_eq, "n_ineq": tr.n_ineq,
+        "benchmark": "ip_logic_compile", "case": args.case, "xla_level": args.level, "n": int(z0.shape[0]), "n_eq": tr.n_eq, "n_ineq": tr.n_ineq,
         "trace_cpu_s": c1 - c0, "lower_cpu_s": c2 - c1, "compile_cpu_s": c3 - c2, "compile_wall_s": w3 - w2,
         "stablehlo_lines": lowered.as_text().count("\n"), "kernels": kernels, "while_loops": len(re.findall(r" while\(", hlo)),
         "solve_min_s": min(times) if times else None, "iterations": int(res.iterations), "objective": float(res.objective),
