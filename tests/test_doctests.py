@@ -53,6 +53,7 @@ FAST = (
     "prahv_jax._trajectory._spline",
     "prahv_jax._trajectory._problem",
     "prahv_jax._trajectory._compile_cache",
+    "prahv_jax._trajectory._background_compile",
     "prahv_jax._trajectory._transcription",
     "prahv_jax._trajectory._kkt",
     "prahv_jax._atomic",

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import signal
 import subprocess
 import sys
 import threading
@@ -197,11 +199,7 @@ def test_exit_while_a_background_compile_runs(tmp_path):
     exported = sorted(p.name.split(".")[0] for p in (tmp_path / "prahv_programs").glob("*.jaxexport"))
     assert len(exported) == 3 and len(names) == 1 and names[0] in exported
     assert delay < 60.0
-    # after finish_at_exit (the CLI) the queued and the deferred compiles run too: all three are written
-    finished = tmp_path / "finish"
-    finished.mkdir()
-    _exit_run(finished, bc.EXIT_WAIT_SECONDS, "finish")
-    assert len(list((finished / "prahv_programs").glob("*.xlaexe"))) == 3
+    assert proc.stderr.count("letting a background XLA compile end before exit (about ") == 1  # the wait says so
     # past EXIT_WAIT_SECONDS the process ends at once without teardown (status 0), nothing half written
     other = tmp_path / "second"
     other.mkdir()
@@ -209,6 +207,54 @@ def test_exit_while_a_background_compile_runs(tmp_path):
     assert "ending the process without teardown" in proc.stderr
     assert delay < 10.0
     assert not list((other / "prahv_programs").glob("*.xlaexe")) and not list((other / "prahv_programs").glob(".*.tmp*"))
+
+
+_SECONDS_MESSAGE = r"\(about \d+ s; Ctrl-C skips it\)"
+_STORING = re.compile(r"prahv: storing the optimised solver for the next run " + _SECONDS_MESSAGE)
+
+
+def test_exit_wait_message_estimates_the_wait():
+    program = bc.TieredProgram(None, 0, compile_seconds=3.0)
+    bg = bc.BackgroundCompiles()
+    bg._deferred.append((lambda: program, None))
+    assert bg.expected_seconds() == 0.0  # a deferred compile is dropped at exit ...
+    bg._running = (time.monotonic() - 1.0, program)  # ... the running one is waited for: 2 x 3 s, 1 s of it done
+    assert 4.9 < bg.expected_seconds() <= 5.0 and bc.LEVEL1_COMPILE_RATIO == 2.0
+    assert bc.exit_wait_message([bg]) == "prahv_jax: letting a background XLA compile end before exit (about 5 s; Ctrl-C skips it)"
+    bg.finish_all = True  # after finish_at_exit the deferred one is compiled too
+    assert bc.exit_wait_message([bg]) == "prahv: storing the optimised solver for the next run (about 11 s; Ctrl-C skips it)"
+    bg._running = (time.monotonic() - 60.0, program)  # a compile past its estimate: still "about 1 s", not 0 or less
+    bg._deferred.clear()
+    assert bc.exit_wait_message([bg]).endswith("(about 1 s; Ctrl-C skips it)")
+
+
+@pytest.mark.skipif(jax.default_backend() != "cpu", reason="the tier options are XLA:CPU options")
+def test_exit_wait_is_announced_and_ctrl_c_skips_it(tmp_path):
+    # after finish_at_exit (the CLI): the output, then one stderr line, then the compiles; Ctrl-C
+    # (SIGINT, sent once the line is out: the handler is set before it is printed) ends the process
+    # at once, status 130, no traceback, no half-written file; the next run compiles and stores all
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-c", _EXIT_SCRIPT, str(tmp_path), str(bc.EXIT_WAIT_SECONDS), "finish"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
+    try:
+        first = proc.stderr.readline()
+        assert _STORING.fullmatch(first.strip()), first
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130 and err == "prahv: skipped (the next run compiles it again)\n", (proc.returncode, err[-2000:])
+    assert json.loads(out.strip().splitlines()[-1])["tiers"] == [0, 0, 0]  # the output came before, whole
+    store = tmp_path / "prahv_programs"
+    assert len(list(store.glob("*.xlaexe"))) < 3 and not list(store.glob(".*"))  # skipped; no temporary file left
+    assert all(cc._read_executable(f) is not None for f in store.glob("*.xlaexe"))  # what is there is whole
+    # the next run: the queued and the deferred compiles run at exit: all three are written
+    proc, _, _ = _exit_run(tmp_path, bc.EXIT_WAIT_SECONDS, "finish")
+    assert len(list(store.glob("*.xlaexe"))) == 3 and len(_STORING.findall(proc.stderr)) == 1
+    # and the one after loads them: nothing to wait for, nothing said
+    proc, _, line = _exit_run(tmp_path, bc.EXIT_WAIT_SECONDS, "finish")
+    assert line["tiers"] == [1, 1, 1] and not proc.stderr.strip(), proc.stderr[-2000:]
 
 
 _JAX_CACHE_SCRIPT = """

@@ -12,6 +12,9 @@ when it asks for the GIL back, and the unwinding dies in XLA's C++ frames; measu
 compile is deferred (after the CLI's own handler, so it runs before it), drops the pending
 compiles and waits for the running one, which ends whole (a compile cannot be interrupted);
 `BackgroundCompiles.finish_at_exit` registers a handler that runs all of its compiles instead.
+A wait says so in one stderr line with its expected length (`exit_wait_message`), and Ctrl-C
+skips it: the process ends at once (``os._exit``, status 130) once no file is half written
+(`BackgroundCompiles.writing`), instead of a traceback and, at a second Ctrl-C, the abort above.
 The set of workers it looks at is process state by nature (there is one interpreter exit per
 process); it holds them weakly.
 Hand-written: neither JAX nor the standard library has a background compile or an exit-safe
@@ -24,6 +27,7 @@ import atexit
 import collections
 import functools
 import os
+import signal
 import sys
 import threading
 import time
@@ -39,14 +43,16 @@ class TieredProgram:
     from the call after the background compile swapped it in (not only new `ProgramCache.compiled`
     calls). ``tier``: 0 (`XLA_FIRST_TIER_OPTIONS`, a level-1 compile deferred, pending or dropped)
     or 1. `on_call` (``(program, outputs, n) -> None``) runs after the first and the second call
-    dispatched (``n`` = 1, 2), then never again.
+    dispatched (``n`` = 1, 2), then never again. ``compile_seconds``: how long the first
+    executable took to compile [s] (0 when unknown), for the exit wait's estimate.
     """
 
-    __slots__ = ("executable", "tier", "_on_call", "_calls", "_lock", "__weakref__")
+    __slots__ = ("executable", "tier", "compile_seconds", "_on_call", "_calls", "_lock", "__weakref__")
 
-    def __init__(self, executable, tier: int, on_call=None):
+    def __init__(self, executable, tier: int, on_call=None, *, compile_seconds: float = 0.0):
         self.executable = executable
         self.tier = tier
+        self.compile_seconds = float(compile_seconds)
         self._on_call = on_call
         self._calls = 0
         self._lock = threading.Lock()
@@ -87,6 +93,10 @@ class TieredProgram:
 #: process ends without teardown (`_exit_handler`).
 EXIT_WAIT_SECONDS = 60.0
 
+#: A level-1 compile takes about this many times its level-0 compile (the glide solver's programs:
+#: 7.5-9.0 s against 3.9-4.4 s of CPU, benchmarks/README.md, tier5 session) [-].
+LEVEL1_COMPILE_RATIO = 2.0
+
 _ACTIVE: weakref.WeakSet = weakref.WeakSet()  # the `BackgroundCompiles` that have held a job (stated in docs/architecture.md)
 
 
@@ -109,6 +119,8 @@ class BackgroundCompiles:
         self._thread: threading.Thread | None = None
         self.closing = False  # set at exit: no more jobs; deferred and queued ones are dropped
         self.finish_all = False  # `ProgramCache.finish_at_exit`: the exit handler runs every job
+        self.writing = threading.Lock()  # held by a job while it writes a file: Ctrl-C at exit waits for it
+        self._running: tuple | None = None  # (start [s, monotonic], program) of the job on the thread
 
     def defer(self, program: TieredProgram, job, *, keep: bool = False) -> None:
         """Hold ``job(program)`` (it swaps in and stores the level-1 executable) until `release`.
@@ -153,10 +165,12 @@ class BackgroundCompiles:
                 ref, job = self._jobs.popleft()
             program = ref()
             if program is not None:
+                self._running = (time.monotonic(), program)
                 try:
                     job(program)
                 except Exception:  # a failed level-1 compile leaves the level-0 program in place
                     pass
+                self._running = None
             del program, job  # (the job holds the first call's outputs)
 
     def finish_at_exit(self) -> None:
@@ -181,6 +195,22 @@ class BackgroundCompiles:
         """Whether a released job is queued or running."""
         with self._cond:
             return self._thread is not None
+
+    def expected_seconds(self) -> float:
+        """How long the compiles the exit handler will wait for should still take [s] (an estimate).
+
+        `LEVEL1_COMPILE_RATIO` times each program's level-0 compile, less the time the running one
+        has had; the deferred and queued ones count only after `finish_at_exit` (else they are
+        dropped at exit).
+        """
+        with self._cond:
+            running = self._running
+            waiting = [ref() for ref, _ in (*self._jobs, *self._deferred)] if self.finish_all else []
+        total = sum(LEVEL1_COMPILE_RATIO * p.compile_seconds for p in waiting if p is not None)
+        if running is not None:
+            start, program = running
+            total += max(LEVEL1_COMPILE_RATIO * program.compile_seconds - (time.monotonic() - start), 0.0)
+        return total
 
     def wait(self, timeout: float | None = None) -> bool:
         """Release every deferred job and wait until none is queued or running.
@@ -215,10 +245,43 @@ def _exit_handler() -> None:
     GIL back). So at exit the queued compiles are dropped -- nothing of them is written -- and the
     one running is waited for (it ends whole and is written, atomically, when its cache has a
     folder); after `ProgramCache.finish_at_exit` every queued compile is run first. Output is
-    flushed before the wait. Should the wait pass `EXIT_WAIT_SECONDS`, the process ends at once
-    without teardown (``os._exit``; status 1 after an uncaught exception, else 0).
+    flushed before the wait, and one stderr line (`exit_wait_message`) says how long it should
+    take. Should the wait pass `EXIT_WAIT_SECONDS`, the process ends at once without teardown
+    (``os._exit``; status 1 after an uncaught exception, else 0). Ctrl-C (SIGINT, unless ignored)
+    during the wait ends it the same way with status 130, after any file being written is complete
+    (`BackgroundCompiles.writing`); what was not compiled is compiled by the next run. (JAX's own
+    persistent-cache entry of an abandoned level-1 compile may be cut short; it is never read: the
+    next level-1 compile of that program removes its entries first, `_compile_cache._fresh_compile`.)
     """
     _finish(list(_ACTIVE))
+
+
+def exit_wait_message(pending: list) -> str:
+    """The stderr line the exit handler prints before it waits for `pending` (`BackgroundCompiles`).
+
+    Example:
+        >>> bg = BackgroundCompiles()
+        >>> bg.finish_all = True
+        >>> bg._deferred.append((lambda: TieredProgram(None, 0, compile_seconds=2.4), None))
+        >>> exit_wait_message([bg])
+        'prahv: storing the optimised solver for the next run (about 5 s; Ctrl-C skips it)'
+    """
+    seconds = max(1, round(sum(bg.expected_seconds() for bg in pending)))
+    if any(bg.finish_all for bg in pending):
+        return f"prahv: storing the optimised solver for the next run (about {seconds} s; Ctrl-C skips it)"
+    return f"prahv_jax: letting a background XLA compile end before exit (about {seconds} s; Ctrl-C skips it)"
+
+
+def _skip_on_interrupt(pending: list):
+    """A SIGINT handler for the exit wait: end the process now, once no file of `pending` is half written."""
+
+    def skip(signum, frame):
+        for bg in pending:
+            bg.writing.acquire()  # a write in progress ends first (milliseconds); none starts after it
+        print("prahv: skipped (the next run compiles it again)", file=sys.stderr, flush=True)
+        os._exit(130)
+
+    return skip
 
 
 def _finish(pending: list) -> None:
@@ -233,9 +296,16 @@ def _finish(pending: list) -> None:
             pass
     for bg in pending:
         bg.close()
-    deadline = time.monotonic() + EXIT_WAIT_SECONDS
-    for bg in pending:  # (`wait` releases the deferred jobs of a `finish_all` cache; the others were dropped)
-        if not bg.wait(max(0.0, deadline - time.monotonic())):
-            print(f"prahv_jax: a background XLA compile was still running {EXIT_WAIT_SECONDS:.0f} s after exit began; "
-                  "ending the process without teardown", file=sys.stderr, flush=True)
-            os._exit(1 if getattr(sys, "last_value", None) is not None else 0)
+    handle = threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN
+    previous = signal.signal(signal.SIGINT, _skip_on_interrupt(pending)) if handle else None
+    try:
+        print(exit_wait_message(pending), file=sys.stderr, flush=True)
+        deadline = time.monotonic() + EXIT_WAIT_SECONDS
+        for bg in pending:  # (`wait` releases the deferred jobs of a `finish_all` cache; the others were dropped)
+            if not bg.wait(max(0.0, deadline - time.monotonic())):
+                print(f"prahv_jax: a background XLA compile was still running {EXIT_WAIT_SECONDS:.0f} s after exit began; "
+                      "ending the process without teardown", file=sys.stderr, flush=True)
+                os._exit(1 if getattr(sys, "last_value", None) is not None else 0)
+    finally:
+        if handle:  # (None: a handler not set from Python; the default is the closest)
+            signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)

@@ -67,6 +67,7 @@ import json
 import os
 import pickle
 import threading
+import time
 from pathlib import Path
 
 import jax
@@ -424,11 +425,14 @@ class ProgramCache:
                 with lock:
                     prog.executable, prog.tier = fast, 1
                 if file is not None:
-                    _write_executable(file, fast)
+                    with background.writing:  # (Ctrl-C at exit waits for the write to end)
+                        _write_executable(file, fast)
 
             background.defer(prog, finish, keep=file is not None)
 
-        return TieredProgram(compile_lowered(lowered, options=XLA_FIRST_TIER_OPTIONS), 0, on_call=on_call)
+        start = time.perf_counter()
+        quick = compile_lowered(lowered, options=XLA_FIRST_TIER_OPTIONS)
+        return TieredProgram(quick, 0, on_call=on_call, compile_seconds=time.perf_counter() - start)
 
     def wait(self, timeout: float | None = None) -> bool:
         """Compile the level-1 programs now and wait for them (and their writes to disk).
