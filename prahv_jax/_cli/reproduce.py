@@ -10,8 +10,9 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "reproduce",
         help="rebuild every result of the paper into DIR/report.md, report.html, figures and data files",
-        description="Mesh -> aero database over the paper's envelope -> fit and statistics -> heating -> trim, "
-        "linearisation, stability -> all glide cases -> design studies. Writes DIR/report.md and DIR/report.html "
+        description="Mesh -> panel aerodynamics -> aero database over the paper's envelope, fit and statistics -> "
+        "heating -> trim, linearisation, stability -> 6-DOF mass properties, autopilot and Monte Carlo -> all glide "
+        "cases -> design studies -> validation of the pressure and friction methods. Writes DIR/report.md and DIR/report.html "
         "(every paper table beside the project's values, one verdict per row), DIR/figures/*.png and the data files. "
         "Exit status 1 if any stage failed (its section in the report says why).",
     )
