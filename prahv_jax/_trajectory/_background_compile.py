@@ -259,6 +259,15 @@ def _exit_handler() -> None:
 def exit_wait_message(pending: list) -> str:
     """The stderr line the exit handler prints before it waits for `pending` (`BackgroundCompiles`).
 
+    After `BackgroundCompiles.finish_at_exit` (the CLI's ``prahv glide``) it names what is stored;
+    else it is the library's line for the one compile left running.
+
+    Args:
+        pending: the workers the handler waits for.
+
+    Returns:
+        The line, without its newline, with the expected wait [s] (`BackgroundCompiles.expected_seconds`).
+
     Example:
         >>> bg = BackgroundCompiles()
         >>> bg.finish_all = True
@@ -275,7 +284,12 @@ def exit_wait_message(pending: list) -> str:
 def _skip_on_interrupt(pending: list):
     """A SIGINT handler for the exit wait: end the process now, once no file of `pending` is half written."""
 
+    started = []
+
     def skip(signum, frame):
+        if started:  # a second Ctrl-C while a write ends: the first is on its way out
+            return
+        started.append(signum)
         for bg in pending:
             bg.writing.acquire()  # a write in progress ends first (milliseconds); none starts after it
         print("prahv: skipped (the next run compiles it again)", file=sys.stderr, flush=True)
