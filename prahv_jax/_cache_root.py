@@ -1,13 +1,20 @@
 """The one cache-root setting of the package: ``$PRAHV_CACHE_DIR``.
 
 Cached fits (`prahv_jax._models`) live in `cache_root()`, JAX's persistent compilation cache and
-the serialised glide programs (`prahv_jax._trajectory._compile_cache`) in ``cache_root()/jax``.
+the serialised glide programs (`prahv_jax._trajectory._compile_cache`) in ``cache_root()/jax``; the
+latter two are kept within size budgets (`prahv_jax._trajectory._program_store`, `_xla_cache`).
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+
+#: The cache files kept directly in `cache_root()`, by file-name pattern: the Eq. 8 fits
+#: (`prahv_jax._models`), the 6-DOF tables and their fits (`prahv_jax._six_dof._fitted_aero`) and
+#: the glide plans of the 6-DOF loop (`prahv_jax._six_dof._workflow`). Each is keyed by a hash of
+#: its inputs, a few kB to 1.4 MB; ``prahv cache`` reports and clears them.
+CACHE_FILE_PATTERNS = ("fit-*.json", "six-dof-tables-*.nc", "six-dof-fit-*.json", "plan-*.json")
 
 
 def cache_root() -> Path:

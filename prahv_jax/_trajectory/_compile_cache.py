@@ -54,7 +54,8 @@ The disk key hashes everything the program depends on that is not an input
   and the source of this package (any code change invalidates every entry); an executable's
   file name adds the machine (backend platform and version, device kind, the CPU's model and
   feature flags). A missing, stale or unreadable entry is simply rebuilt; entries are written
-  atomically. Executables are Python pickles (as JAX's own `serialize_executable` is): the cache
+  atomically, and the store is kept within ``max_disk_bytes`` (least recently used keys evicted
+  first: `_program_store`), JAX's cache within ``enable_compilation_cache(max_bytes=...)`` (`_xla_cache`). Executables are Python pickles (as JAX's own `serialize_executable` is): the cache
   folder must be as trusted as the code, as JAX's persistent cache is.
 """
 
@@ -74,10 +75,11 @@ import numpy as np
 
 from .._atomic import atomic_write_bytes
 from .._cache_root import cache_root
+from .._disk_budget import check_budget
 from ._background_compile import BackgroundCompiles, TieredProgram
+from ._program_store import DEFAULT_MAX_DISK_BYTES, HINTS_SUBDIR, PROGRAMS_SUBDIR, read_entry, write_entry
+from ._xla_cache import DEFAULT_XLA_CACHE_MAX_BYTES, bound_xla_cache
 
-_PROGRAMS_SUBDIR = "prahv_programs"
-_HINTS_SUBDIR = "hints"
 _EXECUTABLE_FORMAT = 1
 
 
@@ -86,17 +88,22 @@ def compilation_cache_dir() -> str:
     return str(cache_root() / "jax")
 
 
-def enable_compilation_cache(path: str | None = None) -> str:
+def enable_compilation_cache(path: str | None = None, *, max_bytes: int = DEFAULT_XLA_CACHE_MAX_BYTES) -> str:
     """Turn on JAX's persistent compilation cache (an application's explicit choice; it sets ``jax.config``).
 
     Call it once at the start of a program (the CLI and ``prahv reproduce`` do); pass the returned
     folder to `ProgramCache` to keep serialised programs beside it. Every compile is persisted
     (no minimum compile time): a fresh process otherwise compiles each small program and eager
-    operation again, ~25 ms apiece, which added up to ~1 s of a warm ``prahv glide``.
+    operation again, ~25 ms apiece, which added up to ~1 s of a warm ``prahv glide``. JAX's
+    entries are kept within `max_bytes`: the folder is pruned here, least recently used first, at
+    most once an hour (`_xla_cache.bound_xla_cache`; JAX's own ``jax_compilation_cache_max_size``
+    costs every compile a scan of the whole folder: `_xla_cache`).
 
     Args:
         path: cache folder; default `compilation_cache_dir` (``$PRAHV_CACHE_DIR/jax`` or
             ``~/.cache/prahv_jax/jax``).
+        max_bytes: size budget of JAX's entries in it [bytes] (default 512 MiB; the program
+            store beside them has its own: `ProgramCache`).
 
     Returns:
         The folder.
@@ -106,8 +113,10 @@ def enable_compilation_cache(path: str | None = None) -> str:
         >>> folder = pj.enable_compilation_cache()  # doctest: +SKIP
         >>> programs = pj.ProgramCache(folder)      # doctest: +SKIP
     """
+    max_bytes = check_budget("max_bytes", max_bytes)
     path = path or compilation_cache_dir()
     os.makedirs(path, exist_ok=True)
+    bound_xla_cache(path, max_bytes=max_bytes)
     jax.config.update("jax_compilation_cache_dir", path)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
@@ -212,9 +221,8 @@ def _read_executable(file: Path):
     """The compiled program serialised in `file`, loaded, or None (missing, stale or unreadable)."""
     from jax.experimental import serialize_executable
 
-    try:
-        blob = file.read_bytes()
-    except OSError:
+    blob = read_entry(file)  # (marks it used: the store evicts the least recently used first)
+    if blob is None:
         return None
     try:
         fmt, payload, in_tree, out_tree = pickle.loads(blob)
@@ -266,13 +274,14 @@ def _fresh_compile(lowered, name: str):
     return compile_lowered(lowered)
 
 
-def _write_executable(file: Path, compiled) -> None:
-    """Serialise a compiled program to `file` (atomically); a program that cannot be serialised is skipped."""
+def _write_executable(file: Path, compiled, *, max_bytes: int) -> None:
+    """Serialise a compiled program to `file` (atomically, the store then pruned to `max_bytes` [bytes]);
+    a program that cannot be serialised is skipped."""
     from jax.experimental import serialize_executable
 
     try:
         payload, in_tree, out_tree = serialize_executable.serialize(compiled)
-        atomic_write_bytes(file, pickle.dumps((_EXECUTABLE_FORMAT, payload, in_tree, out_tree)))
+        write_entry(file, pickle.dumps((_EXECUTABLE_FORMAT, payload, in_tree, out_tree)), max_bytes=max_bytes)
     except Exception:  # unserialisable or unwritable: the next run lowers the exported program instead
         pass
 
@@ -296,6 +305,8 @@ class ProgramCache:
         max_entries: compiled programs kept in memory (the oldest is dropped first).
         tiered: compile the fresh structures that ask for it in two tiers (above); False
             compiles every program once, at level 1.
+        max_disk_bytes: size budget of the store on disk [bytes] (default 512 MiB): after each
+            write the least recently used programs are removed (`_program_store`).
 
     Example:
         >>> programs = ProgramCache()
@@ -303,8 +314,10 @@ class ProgramCache:
         0
     """
 
-    def __init__(self, folder: str | os.PathLike | None = None, *, max_entries: int = 16, tiered: bool = True):
+    def __init__(self, folder: str | os.PathLike | None = None, *, max_entries: int = 16, tiered: bool = True,
+                 max_disk_bytes: int = DEFAULT_MAX_DISK_BYTES):
         self.folder = None if folder is None else Path(folder)
+        self.max_disk_bytes = check_budget("max_disk_bytes", max_disk_bytes)
         self.max_entries = int(max_entries)
         self.tiered = bool(tiered)
         self._compiled: dict = {}
@@ -326,7 +339,7 @@ class ProgramCache:
             import flatbuffers  # noqa: F401  (jax.export serialisation needs it)
         except ImportError:
             return None
-        return self.folder / _PROGRAMS_SUBDIR
+        return self.folder / PROGRAMS_SUBDIR
 
     def _executable_file(self, key: str) -> Path:
         return self._store() / f"{key}-{_machine_fingerprint()}.xlaexe"
@@ -347,7 +360,7 @@ class ProgramCache:
         store = self._store()
         if store is None:
             return
-        self._hint_file = store / _HINTS_SUBDIR / (hashlib.sha256(f"{_environment_fingerprint()};{hint}".encode()).hexdigest() + ".json")
+        self._hint_file = store / HINTS_SUBDIR / (hashlib.sha256(f"{_environment_fingerprint()};{hint}".encode()).hexdigest() + ".json")
         try:
             self._hint_keys = [str(k) for k in json.loads(self._hint_file.read_text())]
         except (OSError, ValueError, TypeError):
@@ -404,9 +417,9 @@ class ProgramCache:
         if not tiered or jax.default_backend() != "cpu":  # the tier options are CPU options
             program = TieredProgram(level_one(), 1)
             if file is not None:
-                _write_executable(file, program.executable)
+                _write_executable(file, program.executable, max_bytes=self.max_disk_bytes)
             return program
-        lock, background = self._lock, self._background
+        lock, background, max_bytes = self._lock, self._background, self.max_disk_bytes
 
         def on_call(prog: TieredProgram, out, n: int) -> None:
             if n == 2:  # the program is used again: compile level 1 now (after finish_at_exit: at exit)
@@ -424,7 +437,7 @@ class ProgramCache:
                 with lock:
                     prog.executable, prog.tier = fast, 1
                 if file is not None:
-                    _write_executable(file, fast)
+                    _write_executable(file, fast, max_bytes=max_bytes)
 
             background.defer(prog, finish, keep=file is not None)
 
@@ -465,15 +478,16 @@ class ProgramCache:
         """The `jax.export.Exported` of ``run_flat(*leaves)``: deserialised from the store when it holds it."""
         store = self._store()
         file = None if store is None else store / f"{key}.jaxexport"
-        if file is not None and file.exists():
+        blob = None if file is None else read_entry(file)
+        if blob is not None:
             try:
-                return jax.export.deserialize(bytearray(file.read_bytes()))
+                return jax.export.deserialize(bytearray(blob))
             except Exception:  # stale or damaged entry: rebuild it below
                 pass
         exported = jax.export.export(jax.jit(run_flat))(*leaves)
         if file is not None:
             try:
-                atomic_write_bytes(file, exported.serialize())
+                write_entry(file, exported.serialize(), max_bytes=self.max_disk_bytes)
             except Exception:  # an unwritable cache costs the next run a trace, nothing else
                 pass
         return exported
