@@ -131,7 +131,7 @@ def test_untiered_cache_compiles_once_at_level1(gated):
 def test_only_the_level1_executable_is_written_and_loaded(gated, tmp_path, monkeypatch):
     gate, calls = gated
     written, real_write = [], cc._write_executable
-    monkeypatch.setattr(cc, "_write_executable", lambda file, exe: (written.append(exe), real_write(file, exe)))
+    monkeypatch.setattr(cc, "_write_executable", lambda file, exe, **kw: (written.append(exe), real_write(file, exe, **kw)))
     a = np.linspace(-0.5, 1.5, 9).reshape(3, 3)
     store = tmp_path / "prahv_programs"
     programs = ProgramCache(tmp_path)
