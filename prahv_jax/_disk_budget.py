@@ -33,14 +33,14 @@ class CacheEntry:
 
     Attributes:
         key: the entry's name in its folder [-].
-        files: its files.
+        files: its files' paths (strings: a folder of thousands of entries is listed in half the time).
         size: their total size [bytes].
         used: when it was last used: the newest modification time of its files (or access
             time: `scan_entries`) [s since the epoch].
     """
 
     key: str
-    files: tuple[Path, ...]
+    files: tuple[str, ...]
     size: int
     used: float
 
@@ -107,7 +107,7 @@ def scan_entries(folder: str | os.PathLike, key_of: Callable[[str], str | None],
         except OSError:  # removed by another process since the listing
             continue
         used = max(st.st_mtime, st.st_atime) if use_atime else st.st_mtime
-        groups.setdefault(key, []).append((Path(item.path), st.st_size, used))
+        groups.setdefault(key, []).append((item.path, st.st_size, used))
     entries = [
         CacheEntry(key, tuple(f for f, _, _ in files), sum(s for _, s, _ in files), max(m for _, _, m in files))
         for key, files in groups.items()

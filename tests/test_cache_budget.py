@@ -110,13 +110,13 @@ def test_concurrent_deletion_is_skipped(tmp_path, monkeypatch):
     monkeypatch.setattr(_disk_budget.os, "scandir", scandir_then_another_process_removes)
     entries = scan_entries(store, entry_key)
     monkeypatch.undo()
-    assert entries and all(f.exists() for e in entries for f in e.files)
+    assert entries and all(os.path.exists(f) for e in entries for f in e.files)
     for f in list(store.iterdir())[::2]:  # and again between the scan and the eviction
         f.unlink()
     evict_least_recent(scan_entries(store, entry_key), 0)
     for e in entries:
         for f in e.files:
-            f.unlink(missing_ok=True)
+            Path(f).unlink(missing_ok=True)
     assert evict_least_recent(entries, 0)  # every file already gone: nothing raises
     assert prune_program_store(store, max_bytes=0)["files"] == 0
 

@@ -154,7 +154,7 @@ def program_store_usage(store: str | os.PathLike) -> dict:
     """
     store = Path(store)
     entries = scan_entries(store, entry_key)
-    names = [f.name for e in entries for f in e.files]
+    names = [os.path.basename(f) for e in entries for f in e.files]
     hints = store / HINTS_SUBDIR
     hint_files = _hint_files(store)
     extra = stale_temporary_files(store, older_than=-1.0) + stale_temporary_files(hints, older_than=-1.0) + hint_files
