@@ -55,8 +55,9 @@ The disk key hashes everything the program depends on that is not an input
   file name adds the machine (backend platform and version, device kind, the CPU's model and
   feature flags). A missing, stale or unreadable entry is simply rebuilt; entries are written
   atomically, and the store is kept within ``max_disk_bytes`` (least recently used keys evicted
-  first: `_program_store`), JAX's cache within ``enable_compilation_cache(max_bytes=...)`` (`_xla_cache`). Executables are Python pickles (as JAX's own `serialize_executable` is): the cache
-  folder must be as trusted as the code, as JAX's persistent cache is.
+  first: `_program_store`), JAX's cache within ``enable_compilation_cache(max_bytes=...)``
+  (`_xla_cache`). Executables are Python pickles (as JAX's own `serialize_executable` is): the
+  cache folder must be as trusted as the code, as JAX's persistent cache is.
 """
 
 from __future__ import annotations

@@ -96,8 +96,10 @@ def write_entry(file: str | os.PathLike, data: bytes, *, max_bytes: int) -> None
 
 def _hint_files(store: Path) -> list[Path]:
     """The hint files of a store (not the temporary files of hints being written)."""
-    hints = store / HINTS_SUBDIR
-    return [h for h in hints.glob("*.json") if not h.name.startswith(".")] if hints.is_dir() else []
+    try:
+        return [h for h in (store / HINTS_SUBDIR).glob("*.json") if not h.name.startswith(".")]
+    except OSError:  # no hints folder (or one removed meanwhile)
+        return []
 
 
 def _hint_keys(file: Path) -> list[str] | None:
