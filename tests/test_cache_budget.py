@@ -121,6 +121,48 @@ def test_concurrent_deletion_is_skipped(tmp_path, monkeypatch):
     assert prune_program_store(store, max_bytes=0)["files"] == 0
 
 
+def test_writers_readers_and_pruners_at_once_never_raise(tmp_path):
+    # threads race on the same files as processes do (unlink, stat, rename, read)
+    import threading
+
+    store = tmp_path / "prahv_programs"
+    errors, stop = [], threading.Event()
+
+    def guarded(fn):
+        def loop():
+            try:
+                while not stop.is_set():
+                    fn()
+            except Exception as exc:  # noqa: BLE001 - any exception is the failure this test looks for
+                errors.append(exc)
+        return threading.Thread(target=loop)
+
+    counter = iter(range(10**6))
+    rng = np.random.default_rng(0)
+
+    def write():
+        i = next(counter) % 40
+        write_entry(store / f"{_key(i)}-{MACHINE}.xlaexe", b"x" * 500, max_bytes=2000)
+        write_entry(store / f"{_key(i)}.jaxexport", b"y" * 100, max_bytes=2000)
+
+    def read():
+        i = int(rng.integers(40))
+        read_entry(store / f"{_key(i)}-{MACHINE}.xlaexe")
+        read_entry(store / f"{_key(i)}.jaxexport")
+
+    threads = [guarded(write), guarded(read), guarded(lambda: prune_program_store(store, max_bytes=0))]
+    for t in threads:
+        t.start()
+    time.sleep(1.0)
+    stop.set()
+    for t in threads:
+        t.join()
+    assert not errors, errors
+    assert next(counter) > 10  # the writer did write
+    prune_program_store(store, max_bytes=2000)
+    assert sum(e.size for e in scan_entries(store, entry_key)) <= 2000
+
+
 def test_hints_pruned_with_their_keys_and_stale_temporaries(tmp_path):
     store = tmp_path / "prahv_programs"
     _program(store, 0, age=100.0)
