@@ -199,8 +199,10 @@ def test_xla_cache_pruned_least_recently_used_by_mtime_or_atime(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [".lockfile", "jit_b-02-cache", "jit_c-03-atime", "jit_c-03-cache",
                                                            "prahv_programs"]
     assert bound_xla_cache(tmp_path, max_bytes=1000) == {"entries": 1, "files": 2, "bytes": 1008}  # c, then due again in an hour
-    assert bound_xla_cache(tmp_path, max_bytes=0) is None
-    assert bound_xla_cache(tmp_path, max_bytes=0, interval=0.0)["entries"] == 1
+    assert bound_xla_cache(tmp_path, max_bytes=5000) is None  # not due: pruned within the hour to less
+    assert bound_xla_cache(tmp_path, max_bytes=0)["entries"] == 1  # a smaller budget than the last prunes at once
+    _xla(tmp_path, "jit_d-04", size=1000, age=0.0)
+    assert bound_xla_cache(tmp_path, max_bytes=0) is None and bound_xla_cache(tmp_path, max_bytes=0, interval=0.0)["entries"] == 1
     assert (tmp_path / "prahv_programs").is_dir() and len(list((tmp_path / "prahv_programs").iterdir())) == 2
 
 
@@ -298,6 +300,15 @@ def test_cli_info_clear_prune(tmp_path, monkeypatch, capsys):
     rc, out, _ = _cli(capsys, "cache", "clear")
     assert rc == 0 and "removed_bytes: 300" in out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["jax", "notes.txt"]
+
+
+def test_cli_info_of_a_cache_never_written(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("PRAHV_CACHE_DIR", str(tmp_path / "none"))
+    rc, out, _ = _cli(capsys, "cache", "info", "--json")
+    info = json.loads(out)
+    assert rc == 0 and info["exists"] is False and info["total_bytes"] == 0 and info["programs"]["entries"] == 0
+    rc, out, _ = _cli(capsys, "cache", "prune", "--json")
+    assert rc == 0 and json.loads(out)["removed_bytes"] == 0 and not (tmp_path / "none").exists()  # creates nothing
 
 
 @pytest.mark.parametrize("argv, msg", [

@@ -13,8 +13,9 @@ machine's 6,800-entry cache (2026-12-16, 2 cores loaded), and a test run that en
 writes hundreds of compiles; worse, the entries of a cache written without it (every existing
 one) have no stamp, on which its eviction raises, so that no new entry is written at all. Instead
 `bound_xla_cache` (called by `enable_compilation_cache`) prunes the folder when an application
-turns the cache on, at most once per `PRUNE_INTERVAL_SECONDS` per folder (the mtime of a stamp
-file: one ``stat`` otherwise), with the program store's eviction (`prahv_jax._disk_budget`):
+turns the cache on, at most once per `PRUNE_INTERVAL_SECONDS` per folder unless the budget is
+smaller than last time (a stamp file's mtime and text: one ``stat`` and one small read
+otherwise), with the program store's eviction (`prahv_jax._disk_budget`):
 whole entries, least recently used first, to `DEFAULT_XLA_CACHE_MAX_BYTES` (512 MiB) by default.
 JAX's reads do not touch its files, so an entry's recency is the later of its mtime and atime:
 under Linux's default ``relatime`` a read sets the atime when it is older than the mtime or than
@@ -85,24 +86,25 @@ def prune_xla_cache(folder: str | os.PathLike, *, max_bytes: int) -> dict:
 
 def bound_xla_cache(folder: str | os.PathLike, *, max_bytes: int = DEFAULT_XLA_CACHE_MAX_BYTES,
                     interval: float = PRUNE_INTERVAL_SECONDS) -> dict | None:
-    """Prune JAX's persistent cache in `folder` to `max_bytes` unless that was done in the last `interval`.
+    """Prune JAX's persistent cache in `folder` to `max_bytes` unless it was pruned to as little in the last `interval`.
 
     Args:
         folder: the cache folder.
         max_bytes: the budget [bytes].
-        interval: how long a pruning holds [s] (0: prune now).
+        interval: how long a pruning holds [s] (0: prune now); a smaller budget than the last
+            one prunes at once.
 
     Returns:
         What was removed (`prune_xla_cache`), or None when it was not yet due.
     """
-    stamp = Path(folder) / _STAMP
+    stamp = Path(folder) / _STAMP  # its mtime: when the folder was last pruned; its text: to what budget
     try:
-        if time.time() - stamp.stat().st_mtime < interval:
+        if time.time() - stamp.stat().st_mtime < interval and int(stamp.read_text() or -1) <= max_bytes:
             return None
-    except OSError:  # never pruned (or an unreadable folder: pruning below finds nothing)
+    except (OSError, ValueError):  # never pruned, or a damaged stamp (or an unreadable folder: nothing found below)
         pass
     try:
-        stamp.touch()
+        stamp.write_text(str(int(max_bytes)))
     except OSError:  # a read-only cache: nothing can be removed either
         return None
     return prune_xla_cache(folder, max_bytes=max_bytes)
