@@ -168,15 +168,17 @@ def test_hints_pruned_with_their_keys_and_stale_temporaries(tmp_path):
     _program(store, 0, age=100.0)
     _program(store, 1, age=1.0)
     hints = store / "hints"
-    _file(hints / "a.json", 0, 0).write_text(json.dumps([_key(0)]))
-    _file(hints / "b.json", 0, 0).write_text(json.dumps([_key(0), _key(1)]))
-    _file(hints / "c.json", 0, 0).write_text("not json")
+    for name, text in (("a.json", [_key(0)]), ("b.json", [_key(0), _key(1)]), ("c.json", "not json")):
+        (hints / name).parent.mkdir(parents=True, exist_ok=True)
+        (hints / name).write_text(text if isinstance(text, str) else json.dumps(text))
+        os.utime(hints / name, (NOW - 10.0, NOW - 10.0))
+    (hints / "d.json").write_text(json.dumps([_key(0)]))  # written just now, perhaps for a key the prune did not see
     fresh = _file(hints / ".b.json.x1.tmp.json", 10, 1.0)  # another process's write in progress
     stale = _file(store / f".{_key(2)}.jaxexport.x2.tmp.jaxexport", 10, 7200.0)  # an interrupted write
     prune_program_store(store, max_bytes=1250)  # key 0 goes
-    assert sorted(p.name for p in hints.iterdir()) == [".b.json.x1.tmp.json", "b.json"]
+    assert sorted(p.name for p in hints.iterdir()) == [".b.json.x1.tmp.json", "b.json", "d.json"]
     assert fresh.exists() and not stale.exists()
-    assert program_store_usage(store)["hints"] == 1
+    assert program_store_usage(store)["hints"] == 2
 
 
 def _xla(folder: Path, name: str, *, size: int, age: float, atime_age: float | None = None, stamp: bool = False) -> None:

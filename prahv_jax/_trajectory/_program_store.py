@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from pathlib import Path
 
 from .._atomic import atomic_write_bytes
@@ -111,6 +112,15 @@ def _hint_keys(file: Path) -> list[str] | None:
     return [str(k) for k in keys] if isinstance(keys, list) else None
 
 
+def _older(file: Path, t: float) -> bool:
+    """Whether `file` was last written before `t` [s since the epoch] (a hint another process wrote
+    after the scan may list a key the scan did not see)."""
+    try:
+        return file.stat().st_mtime < t - 1.0
+    except OSError:
+        return False
+
+
 def _removed(entries: int = 0, files: int = 0, size: int = 0) -> dict:
     return {"entries": entries, "files": files, "bytes": size}
 
@@ -131,13 +141,14 @@ def prune_program_store(store: str | os.PathLike, *, max_bytes: int, keep=()) ->
         {'entries': 0, 'files': 0, 'bytes': 0}
     """
     store = Path(store)
+    scanned = time.time()
     entries = scan_entries(store, entry_key)
     evicted = evict_least_recent(entries, max_bytes, keep=keep)
     files = sum(len(e.files) for e in evicted)
     size = sum(e.size for e in evicted)
     left = {e.key for e in entries} - {e.key for e in evicted}
     hints = store / HINTS_SUBDIR
-    orphans = [h for h in _hint_files(store) if not set(_hint_keys(h) or ()) & left]
+    orphans = [h for h in _hint_files(store) if not set(_hint_keys(h) or ()) & left and _older(h, scanned)]
     stale = stale_temporary_files(store, older_than=STALE_TEMPORARY_SECONDS)
     stale += stale_temporary_files(hints, older_than=STALE_TEMPORARY_SECONDS)
     n, b = remove_files(orphans + stale)
