@@ -195,7 +195,9 @@ def _run_float32(names) -> None:
 
 def test_every_module_with_examples_is_run():
     found = _modules_with_examples()
-    assert "prahv_jax._aero._pressure" in found and "prahv_jax._trajectory._glide" not in SLOW  # the finder works
+    # the finder: a module with runnable examples is found, one with only ``+SKIP`` examples is not
+    assert found["prahv_jax._aero._pressure"] >= 2 and "prahv_jax._design._glide_optimum" not in found
+    assert "doctest: +SKIP" in (ROOT / "prahv_jax" / "_design" / "_glide_optimum.py").read_text()
     missing = sorted(set(found) - set(FAST) - set(SLOW))
     assert not missing, f"modules whose examples no test runs (add them to FAST or SLOW): {missing}"
     assert not set(FAST) & set(SLOW)
@@ -228,6 +230,8 @@ def enabled():
     monkeypatch.setenv("PYTHONPATH", f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
     with pytest.raises(AssertionError, match=r"float64_example: 1 of 5 failed(.|\n)*float64_example.third\n"):
         _run_float32(["float64_example"])
+
+
 @pytest.mark.parametrize("name", FAST)
 def test_examples_run(name):
     _run(name)
