@@ -157,8 +157,15 @@ import json, sys, time
 import jax, jax.numpy as jnp, numpy as np
 jax.config.update("jax_enable_x64", True)
 from prahv_jax._trajectory import _background_compile as bc, _compile_cache as cc
-folder, wait_s, finish = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "finish"
+folder, wait_s, finish = sys.argv[1], float(sys.argv[2]), sys.argv[3].startswith("finish")
 bc.EXIT_WAIT_SECONDS = wait_s
+if sys.argv[3] == "finish-held":  # the level-1 compiles do not end before a Ctrl-C, however loaded the machine
+    real_compile = cc.compile_lowered
+    def held(lowered, *, options=None):
+        if options is None:
+            time.sleep(300)
+        return real_compile(lowered, options=options)
+    cc.compile_lowered = held
 def big(x):  # a level-1 compile of a few seconds
     for i in range(150):
         x = jnp.sin(x * (1.0 + 1e-3 * i)) + jnp.tanh(x @ x.T)[:, : x.shape[1]]
@@ -231,10 +238,11 @@ def test_exit_wait_message_estimates_the_wait():
 @pytest.mark.skipif(jax.default_backend() != "cpu", reason="the tier options are XLA:CPU options")
 def test_exit_wait_is_announced_and_ctrl_c_skips_it(tmp_path):
     # after finish_at_exit (the CLI): the output, then one stderr line, then the compiles; Ctrl-C
-    # (SIGINT, sent once the line is out: the handler is set before it is printed) ends the process
-    # at once, status 130, no traceback, no half-written file; the next run compiles and stores all
+    # (SIGINT, sent once the line is out: the handler is set before it is printed; the level-1
+    # compiles are held so that they cannot end first) ends the process at once, status 130, no
+    # traceback, nothing written; the next run compiles and stores all (no SIGINT, no hold)
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = subprocess.Popen([sys.executable, "-c", _EXIT_SCRIPT, str(tmp_path), str(bc.EXIT_WAIT_SECONDS), "finish"],
+    proc = subprocess.Popen([sys.executable, "-c", _EXIT_SCRIPT, str(tmp_path), str(bc.EXIT_WAIT_SECONDS), "finish-held"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
     try:
         first = proc.stderr.readline()
@@ -247,8 +255,7 @@ def test_exit_wait_is_announced_and_ctrl_c_skips_it(tmp_path):
     assert proc.returncode == 130 and err == "prahv: skipped (the next run compiles it again)\n", (proc.returncode, err[-2000:])
     assert json.loads(out.strip().splitlines()[-1])["tiers"] == [0, 0, 0]  # the output came before, whole
     store = tmp_path / "prahv_programs"
-    assert len(list(store.glob("*.xlaexe"))) < 3 and not list(store.glob(".*"))  # skipped; no temporary file left
-    assert all(cc._read_executable(f) is not None for f in store.glob("*.xlaexe"))  # what is there is whole
+    assert not list(store.glob("*.xlaexe")) and not list(store.glob(".*"))  # skipped; no temporary file left
     # the next run: the queued and the deferred compiles run at exit: all three are written
     proc, _, _ = _exit_run(tmp_path, bc.EXIT_WAIT_SECONDS, "finish")
     assert len(list(store.glob("*.xlaexe"))) == 3 and len(_STORING.findall(proc.stderr)) == 1
