@@ -35,7 +35,7 @@ from .._custom_types import Array, Float
 from .._dynamics import trimmed_aero_forces
 from .._dynamics_3d import great_circle_coordinates, spherical_point_mass_rates
 from .._errors import PrahvInputError
-from ._glide_ocp import array_boundary, glide_guess
+from ._glide_ocp import array_boundary, control_path_rows, glide_guess
 from ._glide_physics import path_values
 from ._ocp import OCPGuess, OptimalControlProblem, Variable
 from ._problem import GlideProblem
@@ -144,6 +144,7 @@ def glide_3d_problem(
         path_constraints=Glide3DPath(arr),
         objective_scale=DIST_SCALE,
         path_at_final_time=False,
+        path_at_initial_time=control_path_rows(problem),
         name=problem.boundary.name,
     )
 

@@ -51,6 +51,24 @@ class GlideCost(eqx.Module):
         return -v if self.objective == "path" else -v * jnp.cos(gamma)
 
 
+def control_path_rows(problem: GlideProblem) -> tuple[int, ...]:
+    """Indices of the rows of `GlidePathConstraints` that depend on alpha: the alpha bounds and the elevator limits.
+
+    The path constraints that hold at t = 0 (`OptimalControlProblem.path_at_initial_time`); the
+    others (altitude, speed, Mach, heating) are functions of the fixed initial altitude and speed
+    alone there, constants that the boundary values meet (the initial Mach number is often the Mach
+    bound exactly: an active constant row would make the constraints degenerate).
+
+    Args:
+        problem: the glide problem.
+
+    Returns:
+        The row indices [-].
+    """
+    n = 6 + (problem.q_max is not None) + 2 * (problem.elevator_limit is not None)
+    return (4, 5) + ((n - 2, n - 1) if problem.elevator_limit is not None else ())
+
+
 def _path_and_range(t, x, u, p):
     """Integrands of the reported path length and range [m/s]."""
     return jnp.stack([x[1], x[1] * jnp.cos(x[2])])
@@ -105,6 +123,7 @@ def glide_ocp(problem: GlideProblem) -> OptimalControlProblem:
         integrals=_path_and_range,
         objective_scale=DIST_SCALE,
         path_at_final_time=False,
+        path_at_initial_time=control_path_rows(problem),
         name=problem.boundary.name,
     )
 

@@ -12,7 +12,8 @@ subject to
   (`initial_fixed`, `final_fixed`), plus optional nonlinear end conditions
   ``psi(t_f, x(t_f), p) = 0``;
 * box bounds on states and controls (`Variable.lower` / `Variable.upper`) and general path
-  constraints ``g(t, x, u, p) <= 0``, all enforced on the dense grid of the transcription;
+  constraints ``g(t, x, u, p) <= 0``, all enforced on the dense grid of the transcription, from
+  ``t = 0`` (`path_at_initial_time`) to ``t_f`` (`path_at_final_time`);
 * bounds on the static parameters ``p`` and on the free final time ``t_f``
   (``lower == upper`` fixes it).
 
@@ -122,6 +123,11 @@ class OptimalControlProblem(eqx.Module):
         objective_scale: divisor of the objective [objective unit].
         path_at_final_time: enforce the path constraints at t_f too (False where a bound is active
             exactly at a fixed end state, which would make the constraints degenerate).
+        path_at_initial_time: which path constraints ``g`` also hold at t = 0: True (all), False
+            (none) or their indices. Leave out one that depends on the fixed initial states (and t)
+            alone: at t = 0 it is a constant, and one active exactly there (a speed bound met by
+            the initial speed) makes the constraints degenerate. The state and control bounds
+            hold at t = 0 in any case (the node and control-node bounds).
         name: label (informational).
 
     The objective is *minimised*: maximise a quantity by returning its negative.
@@ -144,6 +150,7 @@ class OptimalControlProblem(eqx.Module):
     integrals: Callable | None = None
     objective_scale: float = eqx.field(static=True, default=1.0)
     path_at_final_time: bool = eqx.field(static=True, default=True)
+    path_at_initial_time: bool | tuple[int, ...] = eqx.field(static=True, default=True)
     name: str = eqx.field(static=True, default="")
 
     def __check_init__(self):
@@ -161,6 +168,12 @@ class OptimalControlProblem(eqx.Module):
                 raise PrahvInputError(f"variable {v.name!r}: scale must be finite and > 0, got {v.scale!r}")
             if not v.lower <= v.upper:
                 raise PrahvInputError(f"variable {v.name!r}: lower bound {v.lower!r} exceeds upper bound {v.upper!r}")
+        rows = self.path_at_initial_time
+        if not isinstance(rows, bool) and (
+            not isinstance(rows, tuple)
+            or any((not isinstance(i, (int, np.integer))) or isinstance(i, bool) or i < 0 for i in rows) or len(set(rows)) != len(rows)
+        ):
+            raise PrahvInputError(f"path_at_initial_time must be True, False or a tuple of distinct path-constraint indices, got {rows!r}")
         tf = self.final_time
         if not (math.isfinite(tf.lower) and math.isfinite(tf.upper) and tf.lower > 0):
             raise PrahvInputError(f"final_time needs finite bounds with lower > 0 s, got [{tf.lower}, {tf.upper}]")
@@ -199,6 +212,21 @@ class OptimalControlProblem(eqx.Module):
         if self.path_constraints is None:
             return 0
         return int(np.prod(jax.eval_shape(self.path_constraints, *self._dummy()).shape))
+
+    @property
+    def initial_path_rows(self) -> tuple[int, ...]:
+        """Indices of the path constraints enforced at t = 0 (`path_at_initial_time`).
+
+        Raises:
+            PrahvInputError: an index beyond the path constraints.
+        """
+        rows = self.path_at_initial_time
+        if isinstance(rows, bool):
+            return tuple(range(self.n_path)) if rows else ()
+        n_g = self.n_path
+        if any(i >= n_g for i in rows):
+            raise PrahvInputError(f"path_at_initial_time: indices must be below the {n_g} path constraints, got {rows!r}")
+        return tuple(int(i) for i in rows)
 
     @property
     def n_integrals(self) -> int:

@@ -15,7 +15,11 @@ Constraints: continuity defects ``x_{k+1} - Phi_k(x_k)``, the fixed components o
 the nonlinear end conditions are equalities; the path constraints and the finite state and
 control bounds hold at every integration step point inside each segment (a dense grid), the
 control bounds also at the control nodes and the state bounds also at the shooting nodes (linear rows), the parameter and
-t_f bounds on z. The Lagrange cost and
+t_f bounds on z. The dense grid starts at t = 0: each segment evaluates its constraints at its
+start too (in the same vmapped kernels), and only the first segment's user path constraints
+there enter the NLP (`OptimalControlProblem.initial_path_rows`): the other starts are the previous
+segments' ends, and the bounds at t = 0 are the node and control-node rows, so those rows would be
+duplicate, linearly dependent active constraints. The Lagrange cost and
 the reported integrals are extra quadrature states of the ODE.
 
 Every nonlinear quantity comes from one per-segment function of a few local inputs ``w_k = A_k z``
@@ -415,9 +419,9 @@ class ShootingTranscription(eqx.Module):
 
     def segment(self, k, w: Float[Array, " n_local"]) -> Float[Array, " n_out"]:
         """Outputs of segment k by plain integration: scaled end state and quadratures, then the
-        dense constraints at the step points (flattened)."""
-        ys = self._fixed_steps(self._segment_field(k, w), self._y0(w), include_start=False)
-        xi = self._point_inputs(k, w, self._taus(False), ys[:, : self.n_x])[0]
+        dense constraints at the segment's start and its step points (flattened)."""
+        ys = self._fixed_steps(self._segment_field(k, w), self._y0(w), include_start=True)
+        xi = self._point_inputs(k, w, self._taus(True), ys[:, : self.n_x])[0]
         g = jax.vmap(self._path)(xi[:, :-1])
         return jnp.concatenate([ys[-1] / self._out_scale(ys.dtype), jnp.ravel(g)])
 
@@ -432,7 +436,7 @@ class ShootingTranscription(eqx.Module):
            Jacobian of the field in its few arguments ``xi = [t, x, u, p]`` (forward mode,
            `value_and_jacobian`; the normalised field is ``s rates(xi)`` with the time scale
            ``s = t_f / N``, differentiated by hand), and likewise of the path constraints at the
-           step points; the arguments are linear in the state and the local inputs
+           segment's start and step points; the arguments are linear in the state and the local inputs
            (``xi' = P Y' + Q``: a selection of the state, the spline controls, time and scale);
         3. the first-order tangents of the steps from those Jacobians (`tsit5_tangents`, linear
            algebra only): the output Jacobians;
@@ -467,7 +471,9 @@ class ShootingTranscription(eqx.Module):
         stage_tau = (np.arange(n_st)[:, None] + stage_times()[None, :]) / n_st  # (N, S)
         # xi and its derivative Q in w at a fixed state (constant maps, `_input_maps`)
         xi_s, q_s = jax.vmap(self._point_inputs, in_axes=(0, 0, None, 0))(ks, w, stage_tau, stages[..., :n_x])  # (seg, N, S, d), (.., d, nl)
-        xi_g, q_g = jax.vmap(self._point_inputs, in_axes=(0, 0, None, 0))(ks, w, self._taus(False), ys[..., :n_x])
+        # the path constraints at the start (the node state, linear in w) and the step points
+        ys_g = jnp.concatenate([jax.vmap(self._y0)(w)[:, None], ys], axis=1)  # (seg, N + 1, n_y)
+        xi_g, q_g = jax.vmap(self._point_inputs, in_axes=(0, 0, None, 0))(ks, w, self._taus(True), ys_g[..., :n_x])
         xi_g, q_g = xi_g[..., :-1], q_g[..., :-1, :]  # the path constraints take [t, x, u, p]
         # 2. batched Jacobians of the field and the path constraints in their arguments; the
         # normalised field is s * rates(xi') with the time scale s = t_f / N the last argument
@@ -476,8 +482,8 @@ class ShootingTranscription(eqx.Module):
         jf = jnp.concatenate([xs[:, -1, None, None] * jr, rf[:, :, None]], axis=-1)
         jf = jf.reshape(xi_s.shape[:-1] + jf.shape[1:])  # (seg, N, S, n_y, d)
         g, jg = jax.vmap(lambda x: value_and_jacobian(self._path, x))(xi_g.reshape(-1, xi_g.shape[-1]))
-        g = g.reshape(xi_g.shape[:-1] + g.shape[1:])  # (seg, N, n_path)
-        jg = jg.reshape(xi_g.shape[:-1] + jg.shape[1:])  # (seg, N, n_path, d_g)
+        g = g.reshape(xi_g.shape[:-1] + g.shape[1:])  # (seg, N + 1, n_path)
+        jg = jg.reshape(xi_g.shape[:-1] + jg.shape[1:])  # (seg, N + 1, n_path, d_g)
         n_pt = g.shape[-1]  # explicit sizes below: n_path may be 0
         # the state enters xi at rows 1 .. n_x: d xi / d y = P (a selection)
         sel = slice(1, 1 + n_x)
@@ -488,17 +494,18 @@ class ShootingTranscription(eqx.Module):
         y1_0[np.arange(n_x), np.arange(n_x)] = p_.state_scale
         y1_0 = jnp.asarray(y1_0, dtype)  # a constant, not a scatter
         y1_stage, y1_step = jax.vmap(tsit5_tangents, in_axes=(0, 0, None))(jf_y, forcing, y1_0)
-        # xi' at the stages (seg, N, S, d, nl) and at the step points (seg, N, d_g, nl); concatenations,
-        # not `.at[].add` (a scatter kernel each)
+        y1_g = jnp.concatenate([jnp.broadcast_to(y1_0, (n_seg, 1) + y1_0.shape), y1_step], axis=1)  # with the start's
+        # xi' at the stages (seg, N, S, d, nl) and at the start and step points (seg, N + 1, d_g, nl);
+        # concatenations, not `.at[].add` (a scatter kernel each)
         t_s = jnp.concatenate([q_s[..., :1, :], q_s[..., sel, :] + y1_stage[..., :n_x, :], q_s[..., 1 + n_x :, :]], axis=-2)
-        t_g = jnp.concatenate([q_g[..., :1, :], q_g[..., sel, :] + y1_step[..., :n_x, :], q_g[..., 1 + n_x :, :]], axis=-2)
-        jac_g = jnp.einsum("...cd,...dl->...cl", jg, t_g)  # (seg, N, n_path, nl)
-        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, n_st * n_pt)], axis=1)
-        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, n_st * n_pt, nl)], axis=1)
-        # 4. adjoints of weights . outs
+        t_g = jnp.concatenate([q_g[..., :1, :], q_g[..., sel, :] + y1_g[..., :n_x, :], q_g[..., 1 + n_x :, :]], axis=-2)
+        jac_g = jnp.einsum("...cd,...dl->...cl", jg, t_g)  # (seg, N + 1, n_path, nl)
+        outs = jnp.concatenate([ys[:, -1] / out_scale, g.reshape(n_seg, (n_st + 1) * n_pt)], axis=1)
+        jac = jnp.concatenate([y1_step[:, -1] / out_scale[:, None], jac_g.reshape(n_seg, (n_st + 1) * n_pt, nl)], axis=1)
+        # 4. adjoints of weights . outs (the start's constraints do not depend on the flow)
         w_end = weights[:, :n_y] / out_scale
-        w_g = weights[:, n_y:].reshape(n_seg, n_st, n_pt)
-        d_x = jnp.einsum("snc,sncx->snx", w_g, jg[..., sel])
+        w_g = weights[:, n_y:].reshape(n_seg, n_st + 1, n_pt)
+        d_x = jnp.einsum("snc,sncx->snx", w_g[:, 1:], jg[:, 1:, :, sel])
         direct = jnp.concatenate([jnp.concatenate([d_x[:, :-1], d_x[:, -1:] + w_end[:, None, :n_x]], axis=1),
                                   jnp.concatenate([jnp.zeros((n_seg, n_st - 1, n_y - n_x), dtype), w_end[:, None, n_x:]], axis=1)],
                                  axis=-1)
@@ -511,7 +518,7 @@ class ShootingTranscription(eqx.Module):
         wf = jnp.concatenate([jnp.concatenate([xs[:, -1, None, None] * hr, gr[:, :, None]], axis=2),
                               jnp.concatenate([gr, jnp.zeros_like(gr[:, :1])], axis=1)[:, None, :]], axis=1)
         wg = jax.vmap(lambda x, c: weighted_hessian(self._path, x, c))(xi_g.reshape(-1, xi_g.shape[-1]),
-                                                                       w_g.reshape(n_seg * n_st, n_pt))
+                                                                       w_g.reshape(n_seg * (n_st + 1), n_pt))
         hess = _congruence_sum(t_s.reshape((n_seg, -1) + t_s.shape[-2:]), wf.reshape((n_seg, -1) + wf.shape[-2:]))
         hess = hess + _congruence_sum(t_g.reshape((n_seg, -1) + t_g.shape[-2:]), wg.reshape((n_seg, -1) + wg.shape[-2:]))
         return outs, jac, 0.5 * (hess + jnp.swapaxes(hess, 1, 2))
@@ -606,10 +613,12 @@ class ShootingTranscription(eqx.Module):
 
     @property
     def n_ineq(self) -> int:
-        """Inequality constraints: dense constraints, node state and control bounds, parameter and t_f bounds."""
+        """Inequality constraints: dense constraints (t = 0, then the step points), node state and control bounds,
+        parameter and t_f bounds."""
         p_ = self.problem
         return (
-            self.n_segments * self.n_steps * self.n_path
+            len(p_.initial_path_rows)
+            + self.n_segments * self.n_steps * self.n_path
             + len(self._node_state_rows())
             + len(self._control_rows) * self.n_nodes
             + len(_bound_rows(p_.parameters))
@@ -626,9 +635,19 @@ class ShootingTranscription(eqx.Module):
         cont = (nodes[1:] - outs[:, :n_x]).ravel()
         c = jnp.concatenate([cont, jnp.asarray(e_m) @ z - e_v, ends[1:]])
         mask = jnp.asarray(self._mask())
-        dense = jnp.where(mask > 0, outs[:, n_x + self.n_q :], -1.0).ravel()
-        g = jnp.concatenate([dense, jnp.asarray(g_m) @ z - jnp.asarray(g_v)])
+        d0 = n_x + self.n_q + self.n_path
+        dense = jnp.where(mask > 0, outs[:, d0:], -1.0).ravel()
+        g = jnp.concatenate([self._initial_selection(outs.dtype) @ outs[0, n_x + self.n_q : d0], dense,
+                             jnp.asarray(g_m) @ z - jnp.asarray(g_v)])
         return f, c, g
+
+    def _initial_selection(self, dtype):
+        """(n_0, n_path) 0/1 rows picking the path constraints enforced at t = 0 from the first segment's start
+        (a constant matrix product, not a gather)."""
+        rows = self.problem.initial_path_rows
+        sel = np.zeros((len(rows), self.n_path))
+        sel[np.arange(len(rows)), list(rows)] = 1.0
+        return jnp.asarray(sel, dtype)
 
     def evaluate(self, z: Float[Array, " n"]):
         """Objective, equality and inequality values ``(f, c, g)`` at z (scaled), traced once per
@@ -661,8 +680,13 @@ class ShootingTranscription(eqx.Module):
         y_q = np.zeros((n_seg, n_q))
         if self.problem.lagrange is not None:
             y_q[:, 0] = 1.0
+        sel0 = self._initial_selection(z.dtype)
+        n0 = sel0.shape[0]
+        first = np.zeros((n_seg, 1))
+        first[0] = 1.0
         y = jnp.concatenate([-lam[:n_cont].reshape(n_seg, n_x), jnp.asarray(y_q, z.dtype),
-                             mu[: n_seg * ns].reshape(n_seg, ns) * mask], axis=1)
+                             jnp.asarray(first, z.dtype) * (mu[:n0] @ sel0)[None, :],
+                             mu[n0 : n0 + n_seg * ns].reshape(n_seg, ns) * mask], axis=1)
         outs, jac_w, h_w = self.segment_derivatives(w, y)
         e = b @ z
         ends = self.end_values(e)
@@ -681,8 +705,9 @@ class ShootingTranscription(eqx.Module):
                 sel[k, j, n_x * (k + 1) + j] = 1.0
         jc_cont = (jnp.asarray(sel) - jz[:, :n_x, :]).reshape(n_cont, n)
         jc = jnp.concatenate([jc_cont, jnp.asarray(e_m), jac_e[1:] @ b])
-        jg_d = (jz[:, n_x + n_q :, :] * mask[:, :, None]).reshape(n_seg * ns, n)
-        jg = jnp.concatenate([jg_d, jnp.asarray(g_m)])
+        d0 = n_x + n_q + self.n_path
+        jg_d = (jz[:, d0:, :] * mask[:, :, None]).reshape(n_seg * ns, n)
+        jg = jnp.concatenate([sel0 @ jz[0, n_x + n_q : d0], jg_d, jnp.asarray(g_m)])
         return NLPDerivatives(f, grad_f, c, jc, g, jg, hess)
 
     # ---- guesses and trajectories ----------------------------------------------------------
