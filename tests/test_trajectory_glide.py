@@ -35,3 +35,19 @@ def test_small_glide_converges_and_resimulates():
 
 # the infeasible heating limit (converged False, message, exit 1) is tested through the CLI in
 # tests/test_cli_glide.py::test_infeasible_exit_1_with_json, which covers the library path too.
+
+
+def test_alpha_bound_holds_at_the_initial_time():
+    # B(50,10-5,3) starts at the alpha bound: before the dense grid included t = 0 (issue 16's mend)
+    # the optimum put alpha(0) = 10.49 deg at these settings (10.025 deg at the CLI's), outside the
+    # bound; now alpha(0) is on it within the solver's tolerance (1e-6 of the 10 deg scale)
+    from prahv_jax._trajectory._scaling import ALPHA_SCALE
+
+    prob = glide_problem(paper_model(), "B(50,10-5,3)")
+    sol = solve_glide(prob, n_segments=4, intervals_per_segment=2, steps_per_interval=4, verify=False)
+    assert sol.converged, sol.message
+    alpha = np.asarray(sol.trajectory["alpha"])
+    tol = 1e-6 * ALPHA_SCALE
+    assert alpha[0, 0] <= prob.alpha_limit + tol
+    assert alpha[0, 0] >= prob.alpha_limit - 1e-3 * units.DEG  # the bound is active at t = 0
+    assert np.max(np.abs(alpha)) <= prob.alpha_limit + tol

@@ -4,6 +4,7 @@ through the batched solver, input errors."""
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 
 import equinox as eqx
@@ -21,7 +22,8 @@ from prahv_jax._trajectory._solver import SolverOptions
 
 def _test_problem():
     """A small problem using every feature: parameter, Lagrange and Mayer costs, end condition,
-    path constraint, state / control / parameter bounds, time-dependent dynamics, free t_f."""
+    path constraints (one nonlinear in the control, so its rows at t = 0 have Jacobians and Hessians),
+    state / control / parameter bounds, time-dependent dynamics, free t_f."""
     return OptimalControlProblem(
         states=(Variable("x", 2.0), Variable("y", 1.0, -5.0, 5.0), Variable("v", 1.0)),
         controls=(Variable("theta", 0.5, -1.2, 1.2),),
@@ -33,7 +35,7 @@ def _test_problem():
         final_time=Variable("t_f", 1.0, 0.5, 4.0),
         lagrange=lambda t, x, u, p: u[0] ** 2 + 0.1 * x[2] ** 2,
         mayer=lambda tf, xf, p: -xf[1] ** 2 + 0.2 * tf * p[0] ** 2,
-        path_constraints=lambda t, x, u, p: jnp.stack([x[2] - 2.0, x[1] * x[2] - 1.5]),
+        path_constraints=lambda t, x, u, p: jnp.stack([x[2] - 2.0, x[1] * x[2] - 1.5, jnp.sin(u[0]) ** 2 * (1.0 + 0.2 * t) - 0.9]),
         final_constraints=lambda tf, xf, p: jnp.stack([xf[1] - 0.5 * xf[0] ** 2 * p[0]]),
         integrals=lambda t, x, u, p: jnp.stack([x[2]]),
     )
@@ -43,10 +45,14 @@ def test_sizes_and_layout():
     tr = ShootingTranscription(_test_problem(), n_segments=3, intervals_per_segment=2, steps_per_interval=2)
     assert tr.n_variables == 3 * 4 + 7 + 1 + 1
     assert tr.n_local == 3 + 1 + 1 + (2 + 3)
-    # dense: 2 user + 2 state bounds (y) + 2 control bounds; node rows for y at 4 nodes except node 0 (fixed)
-    assert tr.n_path == 6
+    # dense: 3 user + 2 state bounds (y) + 2 control bounds; node rows for y at 4 nodes except node 0 (fixed)
+    assert tr.n_path == 7
     assert tr.n_eq == 3 * 3 + 3 + 1 + 1
-    assert tr.n_ineq == 3 * 4 * 6 + 2 * 3 + 2 * 7 + 2 + 2
+    # the 3 user path constraints at t = 0, the dense grid, node y bounds, control-node bounds, p and t_f bounds
+    assert tr.n_ineq == 3 + 3 * 4 * 7 + 2 * 3 + 2 * 7 + 2 + 2
+    one = ShootingTranscription(dataclasses.replace(tr.problem, path_at_initial_time=(2,)), n_segments=3,
+                                intervals_per_segment=2, steps_per_interval=2)
+    assert one.n_ineq == tr.n_ineq - 2
 
 
 def test_derivatives_match_finite_differences():
@@ -172,3 +178,38 @@ def test_input_errors():
         solve_ocp_batch([_double_integrator(1.0), OptimalControlProblem(**base)], n_segments=1)
     with pytest.raises(PrahvInputError, match="n_segments"):
         solve_ocp_batch([_double_integrator(1.0)], n_segments=0)
+
+
+def _capped_double_integrator(at_start: bool):
+    """The double integrator of `_double_integrator(1.0)` with the user path constraint u <= 4: the
+    unconstrained optimum u = 6 - 12 t exceeds it from t = 0 to 1/6 s."""
+    return dataclasses.replace(_double_integrator(1.0), path_constraints=_di_control_cap, path_at_initial_time=at_start)
+
+
+def _di_control_cap(t, x, u, p):
+    return jnp.stack([u[0] - 4.0])
+
+
+def test_user_path_constraint_holds_at_the_initial_time():
+    # the control at t = 0 (control node 0) is where the optimum pushes hardest against the cap; on
+    # the step points alone (tau > 0, the grid before issue 16's mend) it is free there and exceeds it
+    kw = dict(n_segments=2, intervals_per_segment=2, steps_per_interval=2)
+    sol = solve_ocp(_capped_double_integrator(True), **kw)
+    assert sol.converged, sol.message
+    u = np.asarray(sol.trajectory["controls"][..., 0])
+    assert u[0, 0] <= 4.0 + 1e-6  # the solver's constraint tolerance (scale 1)
+    assert u[0, 0] > 4.0 - 1e-3  # ... and the cap is active there
+    assert np.max(np.asarray(sol.trajectory["path"])) <= 1e-6  # the whole dense grid, t = 0 included
+    free = solve_ocp(_capped_double_integrator(False), **kw)
+    assert free.converged, free.message
+    assert free.trajectory["controls"][0, 0, 0] > 4.0 + 0.1
+
+
+def test_path_at_initial_time_input_errors():
+    base = dict(states=(Variable("x"),), controls=(Variable("u"),), dynamics=lambda t, x, u, p: u,
+                initial_state=jnp.zeros(1), final_state=jnp.ones(1), path_constraints=lambda t, x, u, p: u - 1.0)
+    for bad in ([0], (0, 0), (-1,), (True,)):
+        with pytest.raises(PrahvInputError, match="path_at_initial_time"):
+            OptimalControlProblem(**base, path_at_initial_time=bad)
+    with pytest.raises(PrahvInputError, match="below the 1 path constraints"):
+        ShootingTranscription(OptimalControlProblem(**base, path_at_initial_time=(1,)), n_segments=1).n_ineq

@@ -76,9 +76,13 @@ def test_hessian_matches_fd_of_gradient(small):
 def test_dense_grid_includes_interior_points():
     prob = glide_problem(paper_model(), "B(50,10-5,3)", q_max_w_m2=2.8e6, elevator_limit_deg=20.0)
     tr = Transcription(prob, n_segments=2, intervals_per_segment=2, steps_per_interval=2)
-    # every integration step point of every segment carries the path constraints
-    assert tr.n_ineq == tr.n_segments * tr.n_steps * tr.n_path + 2 * (tr.n_segments + 1) + 2
+    # every integration step point of every segment carries the path constraints, and t = 0 the
+    # alpha bounds and elevator limits (the rows that depend on the free alpha there)
+    assert tr.n_ineq == 4 + tr.n_segments * tr.n_steps * tr.n_path + 2 * (tr.n_segments + 1) + 2
     assert tr.n_path == 11  # 8 bounds + heating + 2 elevator
+    assert tr.shooting.problem.initial_path_rows == (4, 5, 7, 8)
+    g = eqx.filter_jit(tr.evaluate)(tr.initial_guess(alpha_deg=3.0))[2]
+    assert_allclose(g[:2], [(3.0 - 10.0) / 10.0, (-10.0 - 3.0) / 10.0], rtol=1e-12)  # alpha(0) = 3 deg
 
 
 def test_segment_derivatives_equal_autodiff_of_the_segment(small):
