@@ -80,7 +80,7 @@ def test_dense_grid_includes_interior_points():
     # alpha bounds and elevator limits (the rows that depend on the free alpha there)
     assert tr.n_ineq == 4 + tr.n_segments * tr.n_steps * tr.n_path + 2 * (tr.n_segments + 1) + 2
     assert tr.n_path == 11  # 8 bounds + heating + 2 elevator
-    assert tr.shooting.problem.initial_path_rows == (4, 5, 7, 8)
+    assert tr.shooting.problem.initial_path_rows(9) == (4, 5, 7, 8)
     g = eqx.filter_jit(tr.evaluate)(tr.initial_guess(alpha_deg=3.0))[2]
     assert_allclose(g[:2], [(3.0 - 10.0) / 10.0, (-10.0 - 3.0) / 10.0], rtol=1e-12)  # alpha(0) = 3 deg
 

@@ -213,17 +213,19 @@ class OptimalControlProblem(eqx.Module):
             return 0
         return int(np.prod(jax.eval_shape(self.path_constraints, *self._dummy()).shape))
 
-    @property
-    def initial_path_rows(self) -> tuple[int, ...]:
+    def initial_path_rows(self, n_g: int) -> tuple[int, ...]:
         """Indices of the path constraints enforced at t = 0 (`path_at_initial_time`).
+
+        Args:
+            n_g: the number of path constraints (`n_path`; a caller that knows it from a trace of
+                its own passes it, so the user's function is not traced again) [-].
 
         Raises:
             PrahvInputError: an index beyond the path constraints.
         """
         rows = self.path_at_initial_time
         if isinstance(rows, bool):
-            return tuple(range(self.n_path)) if rows else ()
-        n_g = self.n_path
+            return tuple(range(n_g)) if rows else ()
         if any(i >= n_g for i in rows):
             raise PrahvInputError(f"path_at_initial_time: indices must be below the {n_g} path constraints, got {rows!r}")
         return tuple(int(i) for i in rows)

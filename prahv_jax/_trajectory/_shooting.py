@@ -17,7 +17,7 @@ control bounds hold at every integration step point inside each segment (a dense
 control bounds also at the control nodes and the state bounds also at the shooting nodes (linear rows), the parameter and
 t_f bounds on z. The dense grid starts at t = 0: each segment evaluates its constraints at its
 start too (in the same vmapped kernels), and only the first segment's user path constraints
-there enter the NLP (`OptimalControlProblem.initial_path_rows`): the other starts are the previous
+there enter the NLP (`OptimalControlProblem.path_at_initial_time`): the other starts are the previous
 segments' ends, and the bounds at t = 0 are the node and control-node rows, so those rows would be
 duplicate, linearly dependent active constraints. The Lagrange cost and
 the reported integrals are extra quadrature states of the ODE.
@@ -39,7 +39,7 @@ correction, the dense trajectory, the derivative passes, the shape queries), and
 their derivatives at the fixed stage and step times are constant matrices (`_input_maps`), not
 spline evaluations differentiated per point.
 
-Size (~740 lines): the layout, the segment integration with its sensitivities and the NLP assembly
+Size (~770 lines): the layout, the segment integration with its sensitivities and the NLP assembly
 are one transcription used only together. Its solve drivers, `solve_ocp` / `solve_ocp_batch`, are in
 `_ocp_solve.py`.
 """
@@ -200,6 +200,11 @@ class ShootingTranscription(eqx.Module):
         """
         xi = jax.ShapeDtypeStruct((self._n_inputs,), jnp.result_type(float))
         return int(jax.eval_shape(self._path, xi).shape[0])
+
+    @property
+    def _initial_rows(self) -> tuple[int, ...]:
+        """The user path constraints enforced at t = 0 (`OptimalControlProblem.initial_path_rows`)."""
+        return self.problem.initial_path_rows(self.n_path - len(self._state_rows) - len(self._control_rows))
 
     @property
     def _tf_fixed(self) -> bool:
@@ -617,7 +622,7 @@ class ShootingTranscription(eqx.Module):
         parameter and t_f bounds."""
         p_ = self.problem
         return (
-            len(p_.initial_path_rows)
+            len(self._initial_rows)
             + self.n_segments * self.n_steps * self.n_path
             + len(self._node_state_rows())
             + len(self._control_rows) * self.n_nodes
@@ -644,7 +649,7 @@ class ShootingTranscription(eqx.Module):
     def _initial_selection(self, dtype):
         """(n_0, n_path) 0/1 rows picking the path constraints enforced at t = 0 from the first segment's start
         (a constant matrix product, not a gather)."""
-        rows = self.problem.initial_path_rows
+        rows = self._initial_rows
         sel = np.zeros((len(rows), self.n_path))
         sel[np.arange(len(rows)), list(rows)] = 1.0
         return jnp.asarray(sel, dtype)
