@@ -69,6 +69,8 @@ def test_derivatives_match_finite_differences():
     np.testing.assert_allclose(c, c0, atol=1e-12)
     np.testing.assert_allclose(g, g0, atol=1e-12)
     assert all(bool(jnp.all(jnp.isfinite(a))) for a in (gf, jc, jg, hess))
+    # the first rows of g are the user path constraints at t = 0: the checks below cover them
+    assert float(jnp.max(jnp.abs(jg[2]))) > 1e-3  # sin(u)^2 (1 + 0.2 t) - 0.9 at t = 0: in control node 0
     eps = 1e-6
     for seed in range(3):
         d = jax.random.normal(jax.random.PRNGKey(10 + seed), z.shape)
