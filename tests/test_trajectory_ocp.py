@@ -207,11 +207,37 @@ def test_user_path_constraint_holds_at_the_initial_time():
     assert free.trajectory["controls"][0, 0, 0] > 4.0 + 0.1
 
 
+def _di_control_band(t, x, u, p):
+    return jnp.stack([u[0] - 4.0, -u[0] - 4.0])
+
+
+def test_user_path_constraint_holds_at_the_final_time():
+    # to x_f = 0.8 the unconstrained optimum u = 4.8 - 9.6 t leaves the band |u| <= 4 at both ends
+    # (feasible: rest to rest in 1 s, |u| <= 4 reaches 1); the floor meets it hardest at t_f = 1 s.
+    # With the floor row selected at t_f (and the cap at t = 0) it holds there, left out it does not
+    kw = dict(n_segments=2, intervals_per_segment=2, steps_per_interval=2)
+    base = dataclasses.replace(_double_integrator(0.8), path_constraints=_di_control_band, path_at_initial_time=(0,))
+    sol = solve_ocp(dataclasses.replace(base, path_at_final_time=(1,)), **kw)
+    assert sol.converged, sol.message
+    u = np.asarray(sol.trajectory["controls"][..., 0])
+    assert u[-1, -1] >= -4.0 - 1e-6  # the solver's constraint tolerance (scale 1)
+    assert u[-1, -1] < -4.0 + 1e-3  # ... and the floor is active there
+    assert np.max(np.asarray(sol.trajectory["path"])) <= 1e-6  # the whole dense grid, both ends included
+    free = solve_ocp(dataclasses.replace(base, path_at_final_time=False), **kw)
+    assert free.converged, free.message
+    assert free.trajectory["controls"][-1, -1, 0] < -4.0 - 0.1
+
+
 def test_path_at_initial_time_input_errors():
     base = dict(states=(Variable("x"),), controls=(Variable("u"),), dynamics=lambda t, x, u, p: u,
                 initial_state=jnp.zeros(1), final_state=jnp.ones(1), path_constraints=lambda t, x, u, p: u - 1.0)
     for bad in ([0], (0, 0), (-1,), (True,)):
         with pytest.raises(PrahvInputError, match="path_at_initial_time"):
             OptimalControlProblem(**base, path_at_initial_time=bad)
+        with pytest.raises(PrahvInputError, match="path_at_final_time"):
+            OptimalControlProblem(**base, path_at_final_time=bad)
     with pytest.raises(PrahvInputError, match="below the 1 path constraints"):
         ShootingTranscription(OptimalControlProblem(**base, path_at_initial_time=(1,)), n_segments=1).n_ineq
+    with pytest.raises(PrahvInputError, match="path_at_final_time: indices must be below"):
+        tr = ShootingTranscription(OptimalControlProblem(**base, path_at_final_time=(1,)), n_segments=1)
+        tr.evaluate(jnp.zeros(tr.n_variables))

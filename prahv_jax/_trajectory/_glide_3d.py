@@ -143,7 +143,7 @@ def glide_3d_problem(
         mayer=SupportObjective(jnp.asarray(heading_offset_deg * units.DEG, dt), psi0),
         path_constraints=Glide3DPath(arr),
         objective_scale=DIST_SCALE,
-        path_at_final_time=False,
+        path_at_final_time=control_path_rows(problem),
         path_at_initial_time=control_path_rows(problem),
         name=problem.boundary.name,
     )

@@ -54,10 +54,11 @@ class GlideCost(eqx.Module):
 def control_path_rows(problem: GlideProblem) -> tuple[int, ...]:
     """Indices of the rows of `GlidePathConstraints` that depend on alpha: the alpha bounds and the elevator limits.
 
-    The path constraints that hold at t = 0 (`OptimalControlProblem.path_at_initial_time`); the
-    others (altitude, speed, Mach, heating) are functions of the fixed initial altitude and speed
-    alone there, constants that the boundary values meet (the initial Mach number is often the Mach
-    bound exactly: an active constant row would make the constraints degenerate).
+    The path constraints that hold at t = 0 and at t_f (`OptimalControlProblem.path_at_initial_time`,
+    `path_at_final_time`); the others (altitude, speed, Mach, heating) are functions of the fixed
+    end altitudes and speeds alone there, constants that the boundary values meet (the initial Mach
+    number is often the Mach bound exactly: an active constant row would make the constraints
+    degenerate).
 
     Args:
         problem: the glide problem.
@@ -122,7 +123,7 @@ def glide_ocp(problem: GlideProblem) -> OptimalControlProblem:
         path_constraints=GlidePathConstraints(arr),
         integrals=_path_and_range,
         objective_scale=DIST_SCALE,
-        path_at_final_time=False,
+        path_at_final_time=control_path_rows(problem),
         path_at_initial_time=control_path_rows(problem),
         name=problem.boundary.name,
     )

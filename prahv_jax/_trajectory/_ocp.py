@@ -121,8 +121,10 @@ class OptimalControlProblem(eqx.Module):
         integrals: ``q(t, x, u, p) -> (n_q,)`` extra integrands reported along the trajectory
             (not constrained, not optimised) [SI / s], or None.
         objective_scale: divisor of the objective [objective unit].
-        path_at_final_time: enforce the path constraints at t_f too (False where a bound is active
-            exactly at a fixed end state, which would make the constraints degenerate).
+        path_at_final_time: which path constraints ``g`` also hold at t_f: True (all, and the
+            state and control bounds there), False (none) or their indices. Leave out one that
+            depends on fixed final states alone: a bound met exactly by a fixed end state would
+            make the constraints degenerate.
         path_at_initial_time: which path constraints ``g`` also hold at t = 0: True (all), False
             (none) or their indices. Leave out one that depends on the fixed initial states (and t)
             alone: at t = 0 it is a constant, and one active exactly there (a speed bound met by
@@ -149,7 +151,7 @@ class OptimalControlProblem(eqx.Module):
     final_constraints: Callable | None = None
     integrals: Callable | None = None
     objective_scale: float = eqx.field(static=True, default=1.0)
-    path_at_final_time: bool = eqx.field(static=True, default=True)
+    path_at_final_time: bool | tuple[int, ...] = eqx.field(static=True, default=True)
     path_at_initial_time: bool | tuple[int, ...] = eqx.field(static=True, default=True)
     name: str = eqx.field(static=True, default="")
 
@@ -168,12 +170,12 @@ class OptimalControlProblem(eqx.Module):
                 raise PrahvInputError(f"variable {v.name!r}: scale must be finite and > 0, got {v.scale!r}")
             if not v.lower <= v.upper:
                 raise PrahvInputError(f"variable {v.name!r}: lower bound {v.lower!r} exceeds upper bound {v.upper!r}")
-        rows = self.path_at_initial_time
-        if not isinstance(rows, bool) and (
-            not isinstance(rows, tuple)
-            or any((not isinstance(i, (int, np.integer))) or isinstance(i, bool) or i < 0 for i in rows) or len(set(rows)) != len(rows)
-        ):
-            raise PrahvInputError(f"path_at_initial_time must be True, False or a tuple of distinct path-constraint indices, got {rows!r}")
+        for what, rows in (("path_at_initial_time", self.path_at_initial_time), ("path_at_final_time", self.path_at_final_time)):
+            if not isinstance(rows, bool) and (
+                not isinstance(rows, tuple)
+                or any((not isinstance(i, (int, np.integer))) or isinstance(i, bool) or i < 0 for i in rows) or len(set(rows)) != len(rows)
+            ):
+                raise PrahvInputError(f"{what} must be True, False or a tuple of distinct path-constraint indices, got {rows!r}")
         tf = self.final_time
         if not (math.isfinite(tf.lower) and math.isfinite(tf.upper) and tf.lower > 0):
             raise PrahvInputError(f"final_time needs finite bounds with lower > 0 s, got [{tf.lower}, {tf.upper}]")
@@ -223,12 +225,18 @@ class OptimalControlProblem(eqx.Module):
         Raises:
             PrahvInputError: an index beyond the path constraints.
         """
-        rows = self.path_at_initial_time
-        if isinstance(rows, bool):
-            return tuple(range(n_g)) if rows else ()
-        if any(i >= n_g for i in rows):
-            raise PrahvInputError(f"path_at_initial_time: indices must be below the {n_g} path constraints, got {rows!r}")
-        return tuple(int(i) for i in rows)
+        return _path_rows("path_at_initial_time", self.path_at_initial_time, n_g)
+
+    def final_path_rows(self, n_g: int) -> tuple[int, ...]:
+        """Indices of the path constraints enforced at t_f (`path_at_final_time`), as `initial_path_rows`.
+
+        Args:
+            n_g: the number of path constraints [-].
+
+        Raises:
+            PrahvInputError: an index beyond the path constraints.
+        """
+        return _path_rows("path_at_final_time", self.path_at_final_time, n_g)
 
     @property
     def n_integrals(self) -> int:
@@ -288,3 +296,12 @@ class OptimalControlProblem(eqx.Module):
         us = np.tile(np.array([mid(v) for v in self.controls]), (s.size, 1))
         ps = np.array([mid(v) for v in self.parameters])
         return OCPGuess(time=s * tf, states=xs, controls=us, final_time=float(tf), parameters=ps)
+
+
+def _path_rows(what: str, rows, n_g: int) -> tuple[int, ...]:
+    """The path-constraint indices that `rows` (True, False or indices) selects out of n_g [-]."""
+    if isinstance(rows, bool):
+        return tuple(range(n_g)) if rows else ()
+    if any(i >= n_g for i in rows):
+        raise PrahvInputError(f"{what}: indices must be below the {n_g} path constraints, got {rows!r}")
+    return tuple(int(i) for i in rows)

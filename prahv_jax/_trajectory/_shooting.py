@@ -19,7 +19,8 @@ t_f bounds on z. The dense grid starts at t = 0: each segment evaluates its cons
 start too (in the same vmapped kernels), and only the first segment's user path constraints
 there enter the NLP (`OptimalControlProblem.path_at_initial_time`): the other starts are the previous
 segments' ends, and the bounds at t = 0 are the node and control-node rows, so those rows would be
-duplicate, linearly dependent active constraints. The Lagrange cost and
+duplicate, linearly dependent active constraints. At t_f (the last step point) every dense row
+holds, or only the user rows `OptimalControlProblem.path_at_final_time` selects. The Lagrange cost and
 the reported integrals are extra quadrature states of the ODE.
 
 Every nonlinear quantity comes from one per-segment function of a few local inputs ``w_k = A_k z``
@@ -544,8 +545,9 @@ class ShootingTranscription(eqx.Module):
     def _mask(self) -> np.ndarray:
         """(N, n_steps * n_path): 1 where a dense constraint applies."""
         m = np.ones((self.n_segments, self.n_steps, self.n_path))
-        if not self.problem.path_at_final_time:
+        if self.problem.path_at_final_time is not True:  # only the selected user rows at t_f
             m[-1, -1, :] = 0.0
+            m[-1, -1, list(self.problem.final_path_rows(self.n_path - len(self._state_rows) - len(self._control_rows)))] = 1.0
         return m.reshape(self.n_segments, -1)
 
     def _linear_parts(self):
