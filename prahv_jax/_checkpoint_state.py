@@ -2,9 +2,14 @@
 
 A resumable sweep keeps ``<out>.partial/manifest.json`` and ``chunk_NNNNN.npz`` files. Anything
 else found there -- a stray *file* named ``<out>.partial``, a folder without a manifest, a
-manifest that is not valid JSON or not a prahv manifest, a manifest of other inputs, foreign
-files -- is *stale state*: it cannot be resumed, and the advice "rerun the same command to
-resume" would loop. `inspect_checkpoint` classifies the path; `refuse_stale` turns every state
+manifest that is not valid JSON or not a prahv manifest, a manifest of other inputs, a manifest
+written by other code, foreign files -- is *stale state*: it cannot be resumed, and the advice
+"rerun the same command to resume" would loop.
+
+Other code: a manifest records the code's fingerprint under `SOURCE_KEY`
+(`prahv_jax._source_fingerprint.source_fingerprint`); chunks written by another source or library
+version are never resumed (state ``other_code``), since joining them to this code's would give a
+file that no code computes. A manifest without the key predates it and counts as other code. `inspect_checkpoint` classifies the path; `refuse_stale` turns every state
 but "absent" and "resumable" into one line that says what was found and what to do;
 `clear_checkpoint` removes any of them (``--force``), a file or a folder alike.
 """
@@ -30,7 +35,11 @@ MANIFEST = "manifest.json"
 STREAM = "stream.nc.tmp"
 """The NetCDF file being streamed (renamed onto the output when the sweep completes)."""
 
-State = Literal["absent", "resumable", "not_a_folder", "no_manifest", "corrupt_manifest", "other_inputs", "foreign_files"]
+SOURCE_KEY = "source_fingerprint"
+"""Manifest field holding the code's fingerprint of the chunks' writer."""
+
+State = Literal["absent", "resumable", "not_a_folder", "no_manifest", "corrupt_manifest", "other_inputs", "other_code",
+                "foreign_files"]
 
 
 class CheckpointState(NamedTuple):
@@ -38,7 +47,7 @@ class CheckpointState(NamedTuple):
 
     Attributes:
         state: one of ``absent``, ``resumable``, ``not_a_folder``, ``no_manifest``,
-            ``corrupt_manifest``, ``other_inputs``, ``foreign_files``.
+            ``corrupt_manifest``, ``other_inputs``, ``other_code``, ``foreign_files``.
         path: the checkpoint path.
         detail: a short description of what was found.
         chunks: chunk files present (resumable state only).
@@ -88,6 +97,8 @@ def inspect_checkpoint(folder: str | os.PathLike, manifest: dict | None) -> Chec
         return CheckpointState("corrupt_manifest", p, f"{MANIFEST} is damaged ({type(exc).__name__})")
     if foreign:
         return CheckpointState("foreign_files", p, f"files that are not checkpoint chunks: {', '.join(foreign[:3])}")
+    if manifest is not None and SOURCE_KEY in manifest and old.get(SOURCE_KEY) != manifest[SOURCE_KEY]:
+        return CheckpointState("other_code", p, "a checkpoint written by other prahv_jax code (another source or library version)")
     if manifest is not None and old != manifest:
         return CheckpointState("other_inputs", p, "a checkpoint of a sweep with other inputs")
     chunks = sum(1 for n in names if CHUNK_PATTERN.match(n))
@@ -100,6 +111,7 @@ _ADVICE = {
     "corrupt_manifest": "it cannot be resumed",
     "foreign_files": "it was changed by hand and cannot be resumed safely",
     "other_inputs": "rerun that command to resume it",
+    "other_code": "its chunks cannot be mixed with this code's results",
 }
 
 

@@ -5,8 +5,11 @@
   ``coarse`` grid (`grid_by_name`), at the requested mesh resolution. The fitted coefficients are
   cached as JSON under the user cache folder (``$PRAHV_CACHE_DIR``, else
   ``$XDG_CACHE_HOME/prahv_jax``, else ``~/.cache/prahv_jax``), keyed by a hash of every input
-  (grid, geometry, mesh resolution, pressure model, x_cg, basis, package version), so only the
-  first call pays for the mesh, the sweep and the fit. A cache hit builds no panel model.
+  (grid, geometry, mesh resolution, pressure model, x_cg, basis) and of the code that computes it
+  (`prahv_jax._source_fingerprint.source_fingerprint`: the package's source and library
+  versions), so only the first call pays for the mesh, the sweep and the fit, and a fit computed
+  by other code (an edited panel engine, fit or sweep) is never served. A cache hit builds no
+  panel model.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from ._aero._panel_model import PanelAeroModel
 from ._aero._pressure import pressure_model_from_name
 from ._geometry._parameters import GeometryParams
 from ._validation import check_range
+from ._source_fingerprint import source_fingerprint
 from ._version import __version__
 from ._database import database_hash, grid_by_name, panel_chunk_evaluator, run_sweep
 
@@ -78,7 +82,11 @@ def _geometry_dict(params) -> dict:
 
 
 def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float, params=None) -> dict:
-    """Database attributes describing a panel model (references, geometry, mesh, version).
+    """Database attributes describing a panel model (references, geometry, mesh, code).
+
+    The code is recorded twice, as provenance: ``prahv_jax_version`` and
+    ``prahv_jax_source_fingerprint`` (`source_fingerprint`, which tells apart two codes of one
+    version).
 
     Args:
         model: a `PanelAeroModel`.
@@ -107,6 +115,7 @@ def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float, par
         "friction": int(model.friction),
         "geometry": _geometry_dict(GeometryParams() if params is None else params),
         "prahv_jax_version": __version__,
+        "prahv_jax_source_fingerprint": source_fingerprint(),
     }
 
 
@@ -178,11 +187,15 @@ def fitted_panel_model(
 
     Returns:
         A `PolynomialAeroModel` on the panel model's S_ref and L_ref.
+
+    The cache key is `database_hash` of the grid and every other argument but `use_cache`,
+    plus `source_fingerprint` (any change of the package's source or of the libraries it
+    computes with fits afresh); the entry's own SHA-256 is checked on read.
     """
     g = grid_by_name(grid)
     inputs = {
         "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
-        "x_cg": float(x_cg), "basis": basis, "prahv_jax_version": __version__,
+        "x_cg": float(x_cg), "basis": basis, "source_fingerprint": source_fingerprint(),
     }
     path = cache_dir() / f"fit-{basis}-{database_hash(g, inputs)}.json"
     if use_cache and path.is_file():

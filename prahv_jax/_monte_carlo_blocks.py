@@ -9,7 +9,9 @@ by process ``b % N`` (`Cluster.each`) as one jitted, vmapped call of the Monte C
 numbers are bitwise those of a run alone. With a checkpoint folder (``OUT.partial/``, shared by
 the processes) each block is written atomically as it ends; process 0 joins the blocks in run
 order and removes the folder. An interrupted Monte Carlo resumes from the blocks on disk, with
-any number of processes.
+any number of processes, when its manifest matches: the inputs, the closed loop's arrays and the
+code's fingerprint (`prahv_jax._source_fingerprint.source_fingerprint`); blocks flown by other
+code are refused (or cleared with ``force``), never joined to this code's.
 
 Why blocks of a fixed size and not one call per process: a vmapped program is compiled for its
 batch size, and XLA does not promise the same bits for another batch size, so equal blocks are
@@ -28,11 +30,12 @@ import jax
 import numpy as np
 
 from ._atomic import atomic_path, atomic_write_text
-from ._checkpoint_state import prepare_checkpoint
+from ._checkpoint_state import SOURCE_KEY, prepare_checkpoint
 from ._distributed import Cluster, check_shared_folder, input_digest, single_process
 from ._errors import PrahvInputError
 from ._six_dof._closed_loop import DEFAULT_STEP
 from ._six_dof._monte_carlo import DISPERSION_GROUPS, Dispersions, check_groups, draw_dispersions, flight_statistics
+from ._source_fingerprint import source_fingerprint
 from ._version import __version__
 
 DEFAULT_BLOCK_RUNS: int = 64
@@ -127,6 +130,7 @@ def monte_carlo_in_blocks(
         "grid": {"runs": int(runs), "block_runs": size},
         "seed": int(seed), "groups": list(groups), "sigmas": {g: sigmas.sigma(g).tolist() for g in DISPERSION_GROUPS},
         "dt_s": float(dt), "t_final_s": tf, "loop": loop_digest(loop), "version": __version__,
+        SOURCE_KEY: source_fingerprint(),
         "dtype": np.dtype(jax.numpy.result_type(float)).name,
     }
     folder = None if checkpoint is None else Path(checkpoint)

@@ -122,6 +122,7 @@ def _sweep_model(args):
     """The model the flags name: (model, database attributes, triangles)."""
     from .._version import __version__
     from .._model_resolver import aero_model_by_name
+    from .._source_fingerprint import source_fingerprint
 
     if args.model == "paper":
         from .. import constants as c
@@ -130,7 +131,7 @@ def _sweep_model(args):
         attrs = {
             "model": "paper", "S_ref_m2": model.s_ref, "L_ref_m": model.l_ref, "x_cg": c.PAPER_XCG_FRACTION,
             "components": "CL CD Cm CN CA (CA_base and CD_friction not modelled: 0)",
-            "prahv_jax_version": __version__,
+            "prahv_jax_version": __version__, "prahv_jax_source_fingerprint": source_fingerprint(),
         }
         triangles = 0
     else:

@@ -1,7 +1,10 @@
 """The sweep's checkpoint store: a manifest of the inputs and one atomically written file per chunk.
 
 A sweep with ``path=FILE.nc`` keeps ``FILE.nc.partial/manifest.json`` (every input that determines
-the result) and ``chunk_NNNNN.npz`` files; `database_hash` is the short hash of the same inputs.
+the result, and the fingerprint of the code that writes the chunks, `SOURCE_KEY`: chunks of other
+code are never resumed, `prahv_jax._checkpoint_state`) and ``chunk_NNNNN.npz`` files;
+`database_hash` is the short hash of the same inputs (without the code: a cache keyed by it adds
+the code itself, as `prahv_jax._models.fitted_panel_model` does).
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import atomic_path
+from .._checkpoint_state import SOURCE_KEY
+from .._source_fingerprint import source_fingerprint
 from ._grid import SweepGrid
 from ._layout import DATABASE_VARIABLES, FORMAT_VERSION, _jsonable_attrs
 
@@ -28,6 +33,7 @@ def _manifest(grid: SweepGrid, chunk_size: int, attrs: Mapping) -> dict:
         "grid": grid.as_dict(),
         "chunk_size": int(chunk_size),
         "attrs": json.loads(json.dumps(_jsonable_attrs(attrs), sort_keys=True)),
+        SOURCE_KEY: source_fingerprint(),
     }
 
 

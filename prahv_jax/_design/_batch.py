@@ -12,6 +12,12 @@ assembly of 10,000 files) and is bitwise the file a single process writes; proce
 index once every process reports its geometries done. A geometry whose file already exists
 with the same inputs is not recomputed (a rerun after an interruption does only what is
 missing, with any N).
+
+The code is part of the inputs: the index's digest and each file's ``batch_input_hash`` include
+the code's fingerprint (`prahv_jax._source_fingerprint.source_fingerprint`), which the index and
+the files also record (``source_fingerprint``, ``prahv_jax_source_fingerprint``). A batch folder
+or a geometry file written by other code is refused with a message that says so, or recomputed
+with ``force``: one batch never mixes two codes' databases.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from .._distributed import Cluster, input_digest, single_process
 from .._errors import PrahvInputError
 from .._geometry._parameters import GeometryParams, validate_params
 from .._models import panel_attrs, panel_model
+from .._source_fingerprint import source_fingerprint
 from .._version import __version__
 
 BATCH_FORMAT: int = 1
@@ -118,15 +125,25 @@ def _index_header(grid, settings: Mapping) -> dict:
     return {"format": BATCH_FORMAT, "grid": grid.as_dict(), "settings": dict(settings)}
 
 
-def _existing_matches(path: Path, expected_hash: str) -> bool:
-    """True when `path` is a readable database of exactly these inputs (attribute ``batch_input_hash``)."""
+def _existing_state(path: Path, expected_hash: str) -> tuple[str, str]:
+    """What `path` holds, and the code fingerprint it records: ``same`` (a readable database of
+    exactly these inputs, attribute ``batch_input_hash``), ``other_code`` (a database written by
+    other code) or ``other``."""
     import xarray as xr
 
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
-            return str(ds.attrs.get("batch_input_hash", "")) == expected_hash
+            code = str(ds.attrs.get("prahv_jax_source_fingerprint", ""))
+            if str(ds.attrs.get("batch_input_hash", "")) == expected_hash:
+                return "same", code
     except Exception:  # noqa: BLE001 - an unreadable file is not a finished geometry
-        return False
+        return "other", ""
+    return ("other_code" if code != source_fingerprint() else "other"), code
+
+
+def _other_code(fingerprint) -> str:
+    return (f"written by other prahv_jax code (source fingerprint {str(fingerprint)[:12] or 'none'}, "
+            f"this code's {source_fingerprint()[:12]})")
 
 
 def run_design_batch(
@@ -177,7 +194,8 @@ def run_design_batch(
     header = _index_header(grid, settings)
     geometries = [_geometry_dict(p) for p in family]
     dtype = jnp.dtype(jnp.result_type(float)).name
-    digest = input_digest({"header": header, "geometries": geometries, "version": __version__, "dtype": dtype})
+    code = source_fingerprint()
+    digest = input_digest({"header": header, "geometries": geometries, "version": __version__, "dtype": dtype, "code": code})
 
     def prepare():
         if folder.exists() and not folder.is_dir():
@@ -186,9 +204,12 @@ def run_design_batch(
         if index.exists() and not force:
             try:
                 old = json.loads(index.read_text())
-                same = old.get("digest") == digest
+                same, old_code = old.get("digest") == digest, old.get("source_fingerprint")
             except (OSError, ValueError, AttributeError):
-                same = False
+                same, old_code = False, code
+            if not same and old_code != code:
+                raise PrahvInputError(f"{folder} holds a design batch {_other_code(old_code)}: its databases cannot be "
+                                      "mixed with this code's; choose another --out-dir or pass --force to recompute them")
             if not same:
                 raise PrahvInputError(f"{folder} holds another design batch ({INDEX_NAME}); choose another --out-dir or pass --force")
         folder.mkdir(parents=True, exist_ok=True)
@@ -199,10 +220,13 @@ def run_design_batch(
     def sweep_geometry(g: int) -> None:
         path = folder / geometry_file_name(g)
         files.append(str(path))
-        expected = input_digest({"header": header, "geometry": geometries[g], "version": __version__, "dtype": dtype})
-        if path.exists() and _existing_matches(path, expected):
+        expected = input_digest({"header": header, "geometry": geometries[g], "version": __version__, "dtype": dtype, "code": code})
+        state, old_code = _existing_state(path, expected) if path.exists() else ("absent", "")
+        if state == "same":
             resumed.append(g)
             return
+        if state == "other_code" and not force:
+            raise PrahvInputError(f"{path} holds a database {_other_code(old_code)}; pass --force to recompute it")
         if path.exists() and not force:
             raise PrahvInputError(f"{path} holds a database of other inputs; pass --force to overwrite it")
         model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, params=family[g])
@@ -224,7 +248,7 @@ def run_design_batch(
                 "--out-dir must be one folder shared by every process"
             )
         index_path = folder / INDEX_NAME
-        atomic_write_text(index_path, json.dumps({**header, "digest": digest, "geometries": entries}, indent=1))
+        atomic_write_text(index_path, json.dumps({**header, "digest": digest, "source_fingerprint": code, "geometries": entries}, indent=1))
         return index_path
 
     index_path = cluster.on_leader("batch-index", write_index)

@@ -10,9 +10,12 @@ evaluation, so thousands of flights can call it at every integration step; the p
 
 Envelope of the flight tables (`FLIGHT_GRID`): Mach 4-12, alpha -4..16 deg, beta -6..6 deg,
 altitude 0-60 km, channel deflections -30..30 deg (the mesh's fin travel, `GeometryParams`). The
-tables are cached as NetCDF in the user cache folder (`_models.cache_dir`), keyed by the grid, the
-mesh resolution, the moment reference and the package version; building them once costs about a
-quarter of a minute on the coarse mesh (float64 whatever the caller's mode), the fit a few seconds.
+tables are cached as NetCDF and their fit as JSON in the user cache folder (`_models.cache_dir`),
+keyed by the grid, the mesh resolution, the moment reference and the code's fingerprint
+(`prahv_jax._source_fingerprint.source_fingerprint`: a change of the panel engine, the tables, the
+fit or a library computes them afresh, never serving the old code's); building them once costs
+about a quarter of a minute on the coarse mesh (float64 whatever the caller's mode), the fit a few
+seconds.
 
 `LongitudinalSixDofView` exposes the pitch plane of any 6-DOF model (beta = 0, no rates, pitch
 channel = the paper's elevator) as an `AbstractAeroModel`, so the glide optimiser of issue 6 plans
@@ -42,7 +45,7 @@ from .._geometry._mass_properties import mass_properties
 from .._geometry._quantities import mesh_properties
 from .._atomic import atomic_write_text
 from .._models import cache_dir, panel_attrs, panel_model
-from .._version import __version__
+from .._source_fingerprint import source_fingerprint
 from ._aero6 import AbstractSixDofAero, SixDofCoefficients
 
 FLIGHT_GRID: dict[str, tuple[float, ...]] = {
@@ -130,7 +133,8 @@ def geometric_x_cg(*, resolution: str = "coarse") -> float:
 
 
 def _key(grid, resolution, x_cg) -> str:
-    body = [{k: list(map(float, v)) for k, v in sorted(grid.items())}, resolution, round(float(x_cg), 12), __version__]
+    """16 hex digits of the tables' and fit's inputs and `source_fingerprint` (module docstring)."""
+    body = [{k: list(map(float, v)) for k, v in sorted(grid.items())}, resolution, round(float(x_cg), 12), source_fingerprint()]
     return hashlib.sha256(json.dumps(body).encode()).hexdigest()[:16]
 
 

@@ -4,8 +4,9 @@ The plan is `solve_glide` (issue 6) on a Table 3 case, planned with the pitch pl
 aerodynamics the 6-DOF flies (default: `LongitudinalSixDofView` of `fitted_six_dof_aero`; "paper":
 the paper's Eq. 8-9 model, for the development aero), with the fin travel less a control reserve
 as the elevator limit, cached as JSON in the user cache folder (`_models.cache_dir`), keyed by
-the case, the aero name, the transcription sizes and the package version, so repeated Monte
-Carlo runs do not re-solve it.
+the case, the aero name, the transcription sizes and the code's fingerprint
+(`prahv_jax._source_fingerprint.source_fingerprint`), so repeated Monte Carlo runs do not re-solve
+it and a plan solved by other code (optimiser, dynamics, aerodynamics) is never served.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 from .._errors import PrahvFailure, PrahvInputError
 from ._fitted_aero import fitted_six_dof_aero, longitudinal_view
 from ._closed_loop import PLAN_CHANNELS, GlidePlan, make_plan, plan_from_glide
-from .._version import __version__
+from .._source_fingerprint import source_fingerprint
 from .._atomic import atomic_write_text
 from .._fit._paper import paper_model
 from .._models import cache_dir
@@ -50,7 +51,7 @@ def glide_plan(case: str = "B(30,10-5,5)", *, aero: str = "fitted", n_segments: 
         raise PrahvInputError(f"unknown plan aero {aero!r}; valid: {', '.join(PLAN_AERO)}")
     model = paper_model() if aero == "paper" else longitudinal_view(fitted_six_dof_aero())
     problem = glide_problem(model, case, elevator_limit_deg=PLAN_ELEVATOR_LIMIT_DEG)
-    key = hashlib.sha256(json.dumps([case, aero, PLAN_ELEVATOR_LIMIT_DEG, n_segments, intervals_per_segment, steps_per_interval, __version__]).encode()).hexdigest()[:16]
+    key = hashlib.sha256(json.dumps([case, aero, PLAN_ELEVATOR_LIMIT_DEG, n_segments, intervals_per_segment, steps_per_interval, source_fingerprint()]).encode()).hexdigest()[:16]
     path = cache_dir() / f"plan-{key}.json"
     if use_cache and path.is_file():
         try:

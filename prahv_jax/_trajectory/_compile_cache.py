@@ -50,8 +50,9 @@ its problem, and `ProgramCache.compiled` takes them when their key comes up.
 
 The disk key hashes everything the program depends on that is not an input
   array: the static part of the transcription and the solver options (their reprs), the input
-  shapes and dtypes, the x64 flag and backend, the versions of jax, jaxlib, diffrax and equinox,
-  and the source of this package (any code change invalidates every entry); an executable's
+  shapes and dtypes, the x64 flag and backend, and the code's fingerprint (this package's source
+  and the versions of the libraries it computes with: `prahv_jax._source_fingerprint`; any code
+  change invalidates every entry); an executable's
   file name adds the machine (backend platform and version, device kind, the CPU's model and
   feature flags). A missing, stale or unreadable entry is simply rebuilt; entries are written
   atomically, and the store is kept within ``max_disk_bytes`` (least recently used keys evicted
@@ -77,6 +78,7 @@ import numpy as np
 from .._atomic import atomic_write_bytes
 from .._cache_root import cache_root
 from .._disk_budget import check_budget
+from .._source_fingerprint import source_fingerprint
 from ._background_compile import BackgroundCompiles, TieredProgram
 from ._program_store import DEFAULT_MAX_DISK_BYTES, HINTS_SUBDIR, PROGRAMS_SUBDIR, read_entry, write_entry
 from ._xla_cache import DEFAULT_XLA_CACHE_MAX_BYTES, bound_xla_cache
@@ -124,31 +126,8 @@ def enable_compilation_cache(path: str | None = None, *, max_bytes: int = DEFAUL
     return path
 
 
-@functools.lru_cache(maxsize=1)
-def _environment_fingerprint() -> str:
-    """Hash of this package's source and the versions of the libraries the programs come from.
-
-    The versions are read from the installed distributions, not from the modules, so that
-    computing it imports nothing (`ProgramCache.prefetch` runs before the solver's imports).
-    """
-    from importlib import metadata
-
-    h = hashlib.sha256()
-    for name in ("jax", "jaxlib", "diffrax", "equinox"):
-        try:
-            version = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            version = "?"
-        h.update(f"{name}={version};".encode())
-    root = Path(__file__).resolve().parents[1]
-    for f in sorted(root.rglob("*.py")):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 def _program_key(static, options, treedef, leaves) -> str:
-    h = hashlib.sha256(_environment_fingerprint().encode())
+    h = hashlib.sha256(source_fingerprint().encode())
     h.update(repr(static).encode())
     h.update(repr(options).encode())
     h.update(str(treedef).encode())
@@ -361,7 +340,7 @@ class ProgramCache:
         store = self._store()
         if store is None:
             return
-        self._hint_file = store / HINTS_SUBDIR / (hashlib.sha256(f"{_environment_fingerprint()};{hint}".encode()).hexdigest() + ".json")
+        self._hint_file = store / HINTS_SUBDIR / (hashlib.sha256(f"{source_fingerprint()};{hint}".encode()).hexdigest() + ".json")
         try:
             self._hint_keys = [str(k) for k in json.loads(self._hint_file.read_text())]
         except (OSError, ValueError, TypeError):

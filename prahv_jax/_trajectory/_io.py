@@ -6,6 +6,7 @@ import numpy as np
 
 from .._atomic import atomic_path, check_overwrite
 from .._data_integrity import CONTENT_HASH_ATTR, variables_hash
+from .._source_fingerprint import source_fingerprint
 from .._version import __version__
 
 
@@ -61,7 +62,8 @@ def _provenance(sol) -> dict:
         "n_segments": int(tr.n_segments), "intervals_per_segment": int(tr.intervals_per_segment),
         "steps_per_interval": int(tr.steps_per_interval),
     }
-    return {"prahv_jax_version": __version__, "creation_settings_json": json.dumps(settings, sort_keys=True)}
+    return {"prahv_jax_version": __version__, "prahv_jax_source_fingerprint": source_fingerprint(),
+            "creation_settings_json": json.dumps(settings, sort_keys=True)}
 
 
 def save_trajectory(sol, path, *, force: bool = False, inputs: dict | None = None):
