@@ -166,6 +166,27 @@ def _model_from_json(text: str) -> PolynomialAeroModel:
     )
 
 
+def fit_cache_path(*, resolution: str, x_cg: float, pressure_model: str, grid: str, basis: str) -> Path:
+    """The cache file of a `fitted_panel_model` (arguments as there): ``fit-<basis>-<key>.json``.
+
+    The key is `database_hash` of the grid and the other arguments plus `source_fingerprint`:
+    any change of the package's source or of the libraries it computes with names another
+    file, so a fit computed by other code is never served.
+
+    Returns:
+        The path in `cache_dir` [path] (it may not exist).
+
+    Example:
+        >>> fit_cache_path(resolution="coarse", x_cg=0.7, pressure_model="dahlem-buck", grid="coarse", basis="paper").suffix
+        '.json'
+    """
+    inputs = {
+        "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
+        "x_cg": float(x_cg), "basis": basis, "source_fingerprint": source_fingerprint(),
+    }
+    return cache_dir() / f"fit-{basis}-{database_hash(grid_by_name(grid), inputs)}.json"
+
+
 def fitted_panel_model(
     *,
     resolution: str = "coarse",
@@ -188,16 +209,12 @@ def fitted_panel_model(
     Returns:
         A `PolynomialAeroModel` on the panel model's S_ref and L_ref.
 
-    The cache key is `database_hash` of the grid and every other argument but `use_cache`,
-    plus `source_fingerprint` (any change of the package's source or of the libraries it
-    computes with fits afresh); the entry's own SHA-256 is checked on read.
+    The cache file is `fit_cache_path`: keyed by every other argument but `use_cache` and by
+    the code's fingerprint (a fit computed by other code is computed afresh, never served); the
+    entry's own SHA-256 is checked on read.
     """
     g = grid_by_name(grid)
-    inputs = {
-        "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
-        "x_cg": float(x_cg), "basis": basis, "source_fingerprint": source_fingerprint(),
-    }
-    path = cache_dir() / f"fit-{basis}-{database_hash(g, inputs)}.json"
+    path = fit_cache_path(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, grid=grid, basis=basis)
     if use_cache and path.is_file():
         try:
             return _model_from_json(path.read_text())

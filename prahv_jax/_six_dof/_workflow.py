@@ -33,6 +33,20 @@ PLAN_ELEVATOR_LIMIT_DEG: float = 20.0
 """|elevator| bound of the plan [deg]: the 30 deg fin travel less 10 deg kept for the autopilot."""
 
 
+def plan_cache_path(case: str, *, aero: str, n_segments: int, intervals_per_segment: int, steps_per_interval: int):
+    """The cache file of a `glide_plan` (arguments as there): ``plan-<key>.json`` in `cache_dir` [path].
+
+    The key hashes the arguments, `PLAN_ELEVATOR_LIMIT_DEG` and `source_fingerprint` (a plan
+    solved by other code is never served).
+
+    Example:
+        >>> plan_cache_path("B(30,10-5,5)", aero="paper", n_segments=10, intervals_per_segment=4, steps_per_interval=4).suffix
+        '.json'
+    """
+    body = [case, aero, PLAN_ELEVATOR_LIMIT_DEG, n_segments, intervals_per_segment, steps_per_interval, source_fingerprint()]
+    return cache_dir() / f"plan-{hashlib.sha256(json.dumps(body).encode()).hexdigest()[:16]}.json"
+
+
 def glide_plan(case: str = "B(30,10-5,5)", *, aero: str = "fitted", n_segments: int = 10, intervals_per_segment: int = 4, steps_per_interval: int = 4, use_cache: bool = True) -> GlidePlan:
     """The optimal glide of `case` (900 kg) as a `GlidePlan` (module docstring).
 
@@ -51,8 +65,8 @@ def glide_plan(case: str = "B(30,10-5,5)", *, aero: str = "fitted", n_segments: 
         raise PrahvInputError(f"unknown plan aero {aero!r}; valid: {', '.join(PLAN_AERO)}")
     model = paper_model() if aero == "paper" else longitudinal_view(fitted_six_dof_aero())
     problem = glide_problem(model, case, elevator_limit_deg=PLAN_ELEVATOR_LIMIT_DEG)
-    key = hashlib.sha256(json.dumps([case, aero, PLAN_ELEVATOR_LIMIT_DEG, n_segments, intervals_per_segment, steps_per_interval, source_fingerprint()]).encode()).hexdigest()[:16]
-    path = cache_dir() / f"plan-{key}.json"
+    path = plan_cache_path(case, aero=aero, n_segments=n_segments, intervals_per_segment=intervals_per_segment,
+                           steps_per_interval=steps_per_interval)
     if use_cache and path.is_file():
         try:
             d = json.loads(path.read_text())
