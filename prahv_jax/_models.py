@@ -31,6 +31,7 @@ from ._aero._panel_model import PanelAeroModel
 from ._aero._pressure import pressure_model_from_name
 from ._geometry._parameters import GeometryParams
 from ._validation import check_range
+from ._result_cache import bound_result_cache, touch
 from ._source_fingerprint import source_fingerprint
 from ._version import __version__
 from ._database import database_hash, grid_by_name, panel_chunk_evaluator, run_sweep
@@ -217,7 +218,9 @@ def fitted_panel_model(
     path = fit_cache_path(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, grid=grid, basis=basis)
     if use_cache and path.is_file():
         try:
-            return _model_from_json(path.read_text())
+            served = _model_from_json(path.read_text())
+            touch(path)  # its recency, for the cache's size budget (`_result_cache`)
+            return served
         except (OSError, ValueError, KeyError, TypeError):
             pass  # a damaged cache entry is recomputed
     model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
@@ -229,6 +232,7 @@ def fitted_panel_model(
     if use_cache:
         try:
             atomic_write_text(path, _model_to_json(fitted.model, fitted.as_dict()))
+            bound_result_cache(path)  # older codes' entries are never read again: the folder stays bounded
         except OSError:
             pass  # a read-only cache folder only costs speed
     return fitted.model

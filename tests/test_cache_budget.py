@@ -287,7 +287,7 @@ def test_cli_info_clear_prune(tmp_path, monkeypatch, capsys):
     assert info["root"] == str(tmp_path)
     assert (info["programs"]["entries"], info["programs"]["executables"], info["programs"]["bytes"]) == (2, 2, 2500)
     assert (info["xla"]["entries"], info["xla"]["files"], info["xla"]["bytes"]) == (1, 2, 1008)
-    assert (info["other"]["files"], info["other"]["bytes"]) == (1, 300)
+    assert (info["other"]["files"], info["other"]["bytes"], info["other"]["max_bytes"]) == (1, 300, 128 * 2**20)
     assert info["total_bytes"] == 2500 + 1008 + 300 and info["programs"]["max_bytes"] == 512 * 2**20
 
     rc, out, _ = _cli(capsys, "cache", "prune", "--max-bytes", "2K", "--json")
@@ -324,3 +324,24 @@ def test_cli_bad_input_exits_2(tmp_path, monkeypatch, capsys, argv, msg):
     monkeypatch.setenv("PRAHV_CACHE_DIR", str(tmp_path))
     rc, out, err = _cli(capsys, *argv)
     assert rc == 2 and msg in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_cached_results_are_kept_within_their_budget(tmp_path):
+    """`bound_result_cache`: the fits, tables and plans of the cache root, least recently used first,
+    never the file just written; temporaries, foreign files and the ``jax`` folder are not entries."""
+    from prahv_jax._result_cache import bound_result_cache
+
+    _file(tmp_path / "fit-paper-old.json", 100, 400.0)
+    _file(tmp_path / "six-dof-tables-old.nc", 100, 300.0)
+    _file(tmp_path / "six-dof-fit-used.json", 100, 1.0)  # old but just read: touched
+    written = _file(tmp_path / "plan-new.json", 100, 500.0)  # counts, never removed
+    _file(tmp_path / "notes.txt", 10_000, 600.0)
+    _file(tmp_path / ".fit-paper-x.json.tmp1", 10_000, 600.0)
+    _xla(tmp_path / "jax", "jit_a-01", size=10_000, age=600.0, stamp=False)
+    removed = bound_result_cache(written, max_bytes=250)
+    assert [e.key for e in removed] == ["fit-paper-old.json", "six-dof-tables-old.nc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".fit-paper-x.json.tmp1", "jax", "notes.txt",
+                                                          "plan-new.json", "six-dof-fit-used.json"]
+    assert bound_result_cache(written, max_bytes=0) and sorted(p.name for p in tmp_path.glob("*.json")) == ["plan-new.json"]
+    with pytest.raises(PrahvInputError, match="max_bytes"):
+        bound_result_cache(written, max_bytes=-1)

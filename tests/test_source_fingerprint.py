@@ -10,6 +10,7 @@ cache test writes its entry by hand and stops the recomputation at its first ste
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import numpy as np
@@ -79,9 +80,12 @@ def test_cached_fit_of_other_code_is_not_served(tmp_path, monkeypatch):
     kw = dict(resolution="coarse", x_cg=0.7, pressure_model="dahlem-buck", grid="coarse", basis="paper")
     _code(monkeypatch, _models, "A" * 64)
     entry = paper_model()  # a stand-in entry, written as code A would have written its fit
-    fit_cache_path(**kw).write_text(_model_to_json(entry, {}))
+    path = fit_cache_path(**kw)
+    path.write_text(_model_to_json(entry, {}))
+    os.utime(path, (1e9, 1e9))
     served = fitted_panel_model(**kw)  # code A: served from the cache, nothing computed
     np.testing.assert_array_equal(served.coef_cl, entry.coef_cl)
+    assert path.stat().st_mtime > 1e9  # served: touched (its recency for the cache's budget, `_result_cache`)
 
     def no_recompute(**_):
         raise _Interrupt
@@ -111,9 +115,12 @@ def test_every_result_cache_key_includes_the_code(monkeypatch, tmp_path):
 
 
 def test_database_attributes_record_the_code():
-    from prahv_jax._models import panel_attrs, panel_model
+    import types
 
-    model = panel_model(resolution="coarse")
+    from prahv_jax._models import panel_attrs
+
+    model = types.SimpleNamespace(s_ref=1.0, l_ref=1.0, body_length=1.0, z_cg=0.0, s_wet=1.0, s_base=1.0, n_tri=1,
+                                  base_drag=1, friction=1)  # the panel model's fields that panel_attrs reads
     attrs = panel_attrs(model, resolution="coarse", pressure_model="dahlem-buck", x_cg=0.7)
     assert attrs["prahv_jax_source_fingerprint"] == sf.source_fingerprint() and "prahv_jax_version" in attrs
 

@@ -4,7 +4,7 @@
   ``$XDG_CACHE_HOME/prahv_jax``, else ``~/.cache/prahv_jax``) and the size and entry count of each
   part: ``programs`` (the serialised solver programs, ``ROOT/jax/prahv_programs``), ``xla``
   (JAX's persistent compilation cache, ``ROOT/jax``) and ``other`` (the fits, 6-DOF tables and
-  plans in ``ROOT``: `prahv_jax._cache_root.CACHE_FILE_PATTERNS`).
+  plans in ``ROOT``: `prahv_jax._cache_root.CACHE_FILE_PATTERNS`), each with its budget ``max_bytes``.
 * ``prahv cache clear [--programs] [--xla] [--other] [--all]``: removes the named parts (every
   part when none is named); asks nothing and prints what it removed. Only files of the caches'
   own layouts are removed, whatever else the folder holds.
@@ -13,9 +13,10 @@
   accepted), least recently used entries first, then the hints of removed programs and the
   temporary files of interrupted writes.
 
-The same bounds hold without this command: a `ProgramCache` prunes its store after each write and
+The same bounds hold without this command: a `ProgramCache` prunes its store after each write,
 `enable_compilation_cache` prunes JAX's cache, at most once an hour
-(`prahv_jax._trajectory._program_store`, `prahv_jax._trajectory._xla_cache`).
+(`prahv_jax._trajectory._program_store`, `prahv_jax._trajectory._xla_cache`), and the writers of
+the fits, tables and plans keep them within theirs after each write (`prahv_jax._result_cache`).
 """
 
 from __future__ import annotations
@@ -95,6 +96,7 @@ def _sizes(files) -> int:
 
 def run_info(args) -> dict:
     """The cache root and what each part holds."""
+    from .._result_cache import DEFAULT_RESULT_CACHE_MAX_BYTES
     from .._trajectory._program_store import DEFAULT_MAX_DISK_BYTES, program_store_usage
     from .._trajectory._xla_cache import DEFAULT_XLA_CACHE_MAX_BYTES, xla_cache_usage
 
@@ -102,7 +104,7 @@ def run_info(args) -> dict:
     programs = {**program_store_usage(store), "max_bytes": DEFAULT_MAX_DISK_BYTES}
     xla = {**xla_cache_usage(folder), "max_bytes": DEFAULT_XLA_CACHE_MAX_BYTES}
     other = _other_files(root)
-    other = {"folder": str(root), "files": len(other), "bytes": _sizes(other)}
+    other = {"folder": str(root), "files": len(other), "bytes": _sizes(other), "max_bytes": DEFAULT_RESULT_CACHE_MAX_BYTES}
     return {"root": str(root), "exists": root.is_dir(), "programs": programs, "xla": xla, "other": other,
             "total_bytes": programs["bytes"] + xla["bytes"] + other["bytes"]}
 

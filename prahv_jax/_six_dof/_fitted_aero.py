@@ -45,6 +45,7 @@ from .._geometry._mass_properties import mass_properties
 from .._geometry._quantities import mesh_properties
 from .._atomic import atomic_write_text
 from .._models import cache_dir, panel_attrs, panel_model
+from .._result_cache import bound_result_cache, touch
 from .._source_fingerprint import source_fingerprint
 from ._aero6 import AbstractSixDofAero, SixDofCoefficients
 
@@ -186,7 +187,9 @@ def flight_tables(*, resolution: str = "coarse", x_cg: float | None = None, grid
     path = cache_dir() / f"six-dof-tables-{_key(grid, resolution, x_cg)}.nc"
     if use_cache and path.is_file():
         try:
-            return load_six_dof_database(path)
+            ds = load_six_dof_database(path)
+            touch(path)  # its recency, for the cache's size budget (`_result_cache`)
+            return ds
         except PrahvInputError:
             pass  # a damaged cache entry is rebuilt
     with jax.enable_x64(True):  # the tables are float64 whatever the caller's mode (the mirror checks are at 1e-8)
@@ -197,6 +200,7 @@ def flight_tables(*, resolution: str = "coarse", x_cg: float | None = None, grid
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             save_six_dof_netcdf(ds, path, force=True)
+            bound_result_cache(path)  # older codes' tables are never read again: the folder stays bounded
         except OSError:
             pass  # a read-only cache folder only costs time
     return ds
@@ -223,6 +227,7 @@ def fitted_six_dof_aero(*, resolution: str = "coarse", x_cg: float | None = None
     if use_cache and path.is_file():
         try:
             model = _model_from_json(path.read_text())
+            touch(path)
         except (OSError, ValueError, KeyError, TypeError):
             model = None  # a damaged cache entry is refitted
     if model is None:
@@ -230,6 +235,7 @@ def fitted_six_dof_aero(*, resolution: str = "coarse", x_cg: float | None = None
         if use_cache:
             try:
                 atomic_write_text(path, _model_to_json(model))
+                bound_result_cache(path)
             except OSError:
                 pass
     deg, km = units.DEG, units.KM

@@ -19,6 +19,7 @@ import numpy as np
 from .._errors import PrahvFailure, PrahvInputError
 from ._fitted_aero import fitted_six_dof_aero, longitudinal_view
 from ._closed_loop import PLAN_CHANNELS, GlidePlan, make_plan, plan_from_glide
+from .._result_cache import bound_result_cache, touch
 from .._source_fingerprint import source_fingerprint
 from .._atomic import atomic_write_text
 from .._fit._paper import paper_model
@@ -70,7 +71,9 @@ def glide_plan(case: str = "B(30,10-5,5)", *, aero: str = "fitted", n_segments: 
     if use_cache and path.is_file():
         try:
             d = json.loads(path.read_text())
-            return make_plan(np.asarray(d["time"]), **{k: np.asarray(d[k]) for k in PLAN_CHANNELS})
+            plan = make_plan(np.asarray(d["time"]), **{k: np.asarray(d[k]) for k in PLAN_CHANNELS})
+            touch(path)  # its recency, for the cache's size budget (`_result_cache`)
+            return plan
         except (OSError, ValueError, KeyError, TypeError):
             pass
     sol = solve_glide(problem, n_segments=n_segments, intervals_per_segment=intervals_per_segment, steps_per_interval=steps_per_interval, verify=False)
@@ -81,6 +84,7 @@ def glide_plan(case: str = "B(30,10-5,5)", *, aero: str = "fitted", n_segments: 
         try:
             d = {"time": np.asarray(plan.time).tolist(), **{k: np.asarray(plan.channel(k)).tolist() for k in PLAN_CHANNELS}}
             atomic_write_text(path, json.dumps(d))
+            bound_result_cache(path)
         except OSError:
             pass
     return plan
