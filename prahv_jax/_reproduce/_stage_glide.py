@@ -204,6 +204,7 @@ def stage_glide(ctx: Context) -> None:
     Args:
         ctx: run context (writes ``glide_trajectories.nc``).
     """
+    from .._source_fingerprint import source_fingerprint
     from .._version import __version__
     from .._trajectory._problem import parse_case
 
@@ -292,7 +293,7 @@ def stage_glide(ctx: Context) -> None:
         sec.text("Cases that failed: " + "; ".join(failures))
     if trajectories:
         nc = ctx.path("glide_trajectories.nc")
-        _write_netcdf(nc, trajectories, {"prahv_jax_version": __version__, "aero_model": "paper", "mass_kg": c.PAPER_GLIDE_MASS_KG,
+        _write_netcdf(nc, trajectories, {"prahv_jax_version": __version__, "prahv_jax_source_fingerprint": source_fingerprint(), "aero_model": "paper", "mass_kg": c.PAPER_GLIDE_MASS_KG,
                                           "segments": s.glide_segments, "intervals_per_segment": s.glide_intervals,
                                           "steps_per_interval": s.glide_steps, "quick": int(s.quick)})
         ctx.add_file(nc, f"glide trajectories (NetCDF), dims case x point, {len(trajectories)} cases")
