@@ -133,12 +133,10 @@ def test_sweep_checkpoint_of_other_code_is_refused_then_cleared_with_force(tmp_p
 
     base = model_chunk_evaluator(paper_model())
     g = grid_by_name("coarse")
-    calls = []
 
-    def interrupted(m, a, d, h):
-        if len(calls) == 2:
+    def interrupted(m, a, d, h):  # killed at the third chunk: two on disk
+        if m[0] >= g.mach[2]:
             raise _Interrupt
-        calls.append(1)
         return base(m, a, d, h)
 
     out = tmp_path / "db.nc"
@@ -146,7 +144,7 @@ def test_sweep_checkpoint_of_other_code_is_refused_then_cleared_with_force(tmp_p
     with pytest.raises(_Interrupt):
         run_sweep(interrupted, g, path=out, attrs=REFS, progress=False)
     manifest = json.loads((tmp_path / "db.nc.partial" / "manifest.json").read_text())
-    assert manifest[SOURCE_KEY] == "A" * 64
+    assert manifest[SOURCE_KEY] == "A" * 64 and len(list((tmp_path / "db.nc.partial").glob("chunk_*.npz"))) == 2
     _code(monkeypatch, _checkpoint, "B" * 64)
     with pytest.raises(PrahvInputError, match="other prahv_jax code.*cannot be mixed.*--force"):
         run_sweep(base, g, path=out, attrs=REFS, progress=False)
