@@ -4,14 +4,14 @@ A resumable sweep keeps ``<out>.partial/manifest.json`` and ``chunk_NNNNN.npz`` 
 else found there -- a stray *file* named ``<out>.partial``, a folder without a manifest, a
 manifest that is not valid JSON or not a prahv manifest, a manifest of other inputs, a manifest
 written by other code, foreign files -- is *stale state*: it cannot be resumed, and the advice
-"rerun the same command to resume" would loop.
+"rerun the same command to resume" would loop. `inspect_checkpoint` classifies the path;
+`refuse_stale` turns every state but "absent" and "resumable" into one line that says what was
+found and what to do; `clear_checkpoint` removes any of them (``--force``), a file or a folder alike.
 
 Other code: a manifest records the code's fingerprint under `SOURCE_KEY`
 (`prahv_jax._source_fingerprint.source_fingerprint`); chunks written by another source or library
 version are never resumed (state ``other_code``), since joining them to this code's would give a
-file that no code computes. A manifest without the key predates it and counts as other code. `inspect_checkpoint` classifies the path; `refuse_stale` turns every state
-but "absent" and "resumable" into one line that says what was found and what to do;
-`clear_checkpoint` removes any of them (``--force``), a file or a folder alike.
+file that no code computes. A manifest without the key predates it and counts as other code.
 """
 
 from __future__ import annotations
