@@ -98,7 +98,7 @@ def inspect_checkpoint(folder: str | os.PathLike, manifest: dict | None) -> Chec
     if foreign:
         return CheckpointState("foreign_files", p, f"files that are not checkpoint chunks: {', '.join(foreign[:3])}")
     if manifest is not None and SOURCE_KEY in manifest and old.get(SOURCE_KEY) != manifest[SOURCE_KEY]:
-        return CheckpointState("other_code", p, "a checkpoint written by other prahv_jax code (another source or library version)")
+        return CheckpointState("other_code", p, "a checkpoint written by other prahv_jax code: another source or library version")
     if manifest is not None and old != manifest:
         return CheckpointState("other_inputs", p, "a checkpoint of a sweep with other inputs")
     chunks = sum(1 for n in names if CHUNK_PATTERN.match(n))
