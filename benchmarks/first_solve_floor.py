@@ -1,6 +1,6 @@
 """Lower bound of a fresh-cache first solve: the exact derivatives alone, side by side with CasADi + IPOPT.
 
-``python benchmarks/first_solve_floor.py [--case "B(30,10-5,5)"] [--intervals 20] [--evaluations 37] [--level 0|1]
+``python benchmarks/first_solve_floor.py [--case "B(30,10-5,5)"] [--intervals 20] [--evaluations 41] [--level 0|1]
 [--pass derivatives|jacobian]``
 
 Issue 16's goal (a) asks that the first solve of B(30,10-5,5) on a fresh cache, tracing and XLA
@@ -9,7 +9,7 @@ what *any* exact-Hessian Newton-type solver of prahv_jax's multiple-shooting tra
 at least pay on a fresh cache, whatever its interior-point logic: Python tracing, lowering and XLA
 compilation of the transcription's derivative pass alone (`Transcription.derivatives`: objective,
 constraints, their Jacobians and the Lagrangian's exact Hessian, the same pass the solver runs
-once per iteration), and ``--evaluations`` evaluations of it (default 37, the iterations the
+once per iteration), and ``--evaluations`` evaluations of it (default 41, the iterations the
 solver takes on B(30,10-5,5); 35 before the path constraints held at t = 0 too). No interior-point logic, line search, values pass or dense
 trajectory is compiled. CasADi + IPOPT (``glide_vs_collocation.solve_collocation``, LGR
 collocation on ``--intervals`` intervals) runs first in the same process.
@@ -42,7 +42,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 
-def derivative_floor(case: str, *, evaluations: int = 37, level: int = 0, which: str = "derivatives") -> dict:
+def derivative_floor(case: str, *, evaluations: int = 41, level: int = 0, which: str = "derivatives") -> dict:
     """Trace, lower, compile and evaluate the transcription's derivative pass; returns seconds (wall and CPU)."""
     import equinox as eqx
     import jax
@@ -98,7 +98,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="B(30,10-5,5)")
     ap.add_argument("--intervals", type=int, default=20)
-    ap.add_argument("--evaluations", type=int, default=37, help="derivative evaluations (the solver's iterations on the case)")
+    ap.add_argument("--evaluations", type=int, default=41, help="derivative evaluations (the solver's iterations on the case)")
     ap.add_argument("--level", type=int, default=0, choices=(0, 1), help="XLA optimisation level of the compiled pass")
     ap.add_argument("--pass", dest="which", default="derivatives", choices=("derivatives", "jacobian"),
                     help="the exact derivative pass, or values + forward-mode Jacobian only (what a quasi-Newton solver needs)")
