@@ -5,8 +5,11 @@
   ``coarse`` grid (`grid_by_name`), at the requested mesh resolution. The fitted coefficients are
   cached as JSON under the user cache folder (``$PRAHV_CACHE_DIR``, else
   ``$XDG_CACHE_HOME/prahv_jax``, else ``~/.cache/prahv_jax``), keyed by a hash of every input
-  (grid, geometry, mesh resolution, pressure model, x_cg, basis, package version), so only the
-  first call pays for the mesh, the sweep and the fit. A cache hit builds no panel model.
+  (grid, geometry, mesh resolution, pressure model, x_cg, basis) and of the code that computes it
+  (`prahv_jax._source_fingerprint.source_fingerprint`: the package's source and library
+  versions), so only the first call pays for the mesh, the sweep and the fit, and a fit computed
+  by other code (an edited panel engine, fit or sweep) is never served. A cache hit builds no
+  panel model.
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ from ._aero._panel_model import PanelAeroModel
 from ._aero._pressure import pressure_model_from_name
 from ._geometry._parameters import GeometryParams
 from ._validation import check_range
+from ._result_cache import bound_result_cache, touch
+from ._source_fingerprint import source_fingerprint
 from ._version import __version__
 from ._database import database_hash, grid_by_name, panel_chunk_evaluator, run_sweep
 
@@ -78,7 +83,11 @@ def _geometry_dict(params) -> dict:
 
 
 def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float, params=None) -> dict:
-    """Database attributes describing a panel model (references, geometry, mesh, version).
+    """Database attributes describing a panel model (references, geometry, mesh, code).
+
+    The code is recorded twice, as provenance: ``prahv_jax_version`` and
+    ``prahv_jax_source_fingerprint`` (`source_fingerprint`, which tells apart two codes of one
+    version).
 
     Args:
         model: a `PanelAeroModel`.
@@ -107,6 +116,7 @@ def panel_attrs(model, *, resolution: str, pressure_model: str, x_cg: float, par
         "friction": int(model.friction),
         "geometry": _geometry_dict(GeometryParams() if params is None else params),
         "prahv_jax_version": __version__,
+        "prahv_jax_source_fingerprint": source_fingerprint(),
     }
 
 
@@ -157,6 +167,27 @@ def _model_from_json(text: str) -> PolynomialAeroModel:
     )
 
 
+def fit_cache_path(*, resolution: str, x_cg: float, pressure_model: str, grid: str, basis: str) -> Path:
+    """The cache file of a `fitted_panel_model` (arguments as there): ``fit-<basis>-<key>.json``.
+
+    The key is `database_hash` of the grid and the other arguments plus `source_fingerprint`:
+    any change of the package's source or of the libraries it computes with names another
+    file, so a fit computed by other code is never served.
+
+    Returns:
+        The path in `cache_dir` [path] (it may not exist).
+
+    Example:
+        >>> fit_cache_path(resolution="coarse", x_cg=0.7, pressure_model="dahlem-buck", grid="coarse", basis="paper").suffix
+        '.json'
+    """
+    inputs = {
+        "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
+        "x_cg": float(x_cg), "basis": basis, "source_fingerprint": source_fingerprint(),
+    }
+    return cache_dir() / f"fit-{basis}-{database_hash(grid_by_name(grid), inputs)}.json"
+
+
 def fitted_panel_model(
     *,
     resolution: str = "coarse",
@@ -178,16 +209,18 @@ def fitted_panel_model(
 
     Returns:
         A `PolynomialAeroModel` on the panel model's S_ref and L_ref.
+
+    The cache file is `fit_cache_path`: keyed by every other argument but `use_cache` and by
+    the code's fingerprint (a fit computed by other code is computed afresh, never served); the
+    entry's own SHA-256 is checked on read.
     """
     g = grid_by_name(grid)
-    inputs = {
-        "geometry": _geometry_dict(GeometryParams()), "resolution": resolution, "pressure_model": pressure_model,
-        "x_cg": float(x_cg), "basis": basis, "prahv_jax_version": __version__,
-    }
-    path = cache_dir() / f"fit-{basis}-{database_hash(g, inputs)}.json"
+    path = fit_cache_path(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model, grid=grid, basis=basis)
     if use_cache and path.is_file():
         try:
-            return _model_from_json(path.read_text())
+            served = _model_from_json(path.read_text())
+            touch(path)  # its recency, for the cache's size budget (`_result_cache`)
+            return served
         except (OSError, ValueError, KeyError, TypeError):
             pass  # a damaged cache entry is recomputed
     model = panel_model(resolution=resolution, x_cg=x_cg, pressure_model=pressure_model)
@@ -199,6 +232,7 @@ def fitted_panel_model(
     if use_cache:
         try:
             atomic_write_text(path, _model_to_json(fitted.model, fitted.as_dict()))
+            bound_result_cache(path)  # older codes' entries are never read again: the folder stays bounded
         except OSError:
             pass  # a read-only cache folder only costs speed
     return fitted.model
