@@ -91,7 +91,6 @@ FAST = (
     "prahv_jax._six_dof._quaternion",
     "prahv_jax._six_dof._rigid_body",
     "prahv_jax._six_dof._tuning",
-    "prahv_jax._six_dof._workflow",
     "prahv_jax._trajectory._continuation",
     "prahv_jax._trajectory._glide",
     "prahv_jax._trajectory._glide_3d",
@@ -204,7 +203,7 @@ def test_every_module_with_examples_is_run():
     assert "doctest: +SKIP" in (ROOT / "prahv_jax" / "_design" / "_glide_optimum.py").read_text()
     missing = sorted(set(found) - set(FAST) - set(SLOW))
     assert not missing, f"modules whose examples no test runs (add them to FAST or SLOW): {missing}"
-    assert not set(FAST) & set(SLOW)
+    assert len(set(FAST)) == len(FAST) and len(set(SLOW)) == len(SLOW) and not set(FAST) & set(SLOW)
     empty = sorted((set(FAST) | set(SLOW)) - set(found))
     assert not empty, f"listed modules without a runnable example: {empty}"
 
