@@ -31,6 +31,11 @@ def pytest_sessionfinish(session):
     and frozen (`gc.freeze`: the survivors are no longer traversed), those collections only walk
     what the teardown itself creates.
     """
+    # the level-1 compiles the in-process `prahv glide` tests hold for exit would only be stored in
+    # their temporary caches: dropped, the process exits without waiting for them
+    from prahv_jax._trajectory._background_compile import drop_pending_compiles
+
+    drop_pending_compiles()
     if os.environ.get("PYTEST_XDIST_WORKER"):
         gc.collect()
         gc.freeze()

@@ -6,10 +6,12 @@ with an example not marked ``# doctest: +SKIP`` is in one of them (checked from 
 new module's examples cannot be left out); the others need an input file (a database, a
 trajectory) or minutes of compute (a glide solve, a design study, the reproduce pipeline).
 
-Each example runs twice: in this process (float64, as `conftest` sets it, the CLI's default), and
-in a fresh interpreter with JAX's default float32, as a user who pastes it into Python without
-``jax.config.update("jax_enable_x64", True)`` runs it. There, x64 is switched off again before
-each docstring's examples, so an example that needs float64 has to enable it itself.
+Each `FAST` example runs twice: in this process (float64, as `conftest` sets it, the CLI's
+default), and in a fresh interpreter with JAX's default float32, as a user who pastes it into
+Python without ``jax.config.update("jax_enable_x64", True)`` runs it. There, x64 is switched off
+again before each docstring's examples, so an example that needs float64 has to enable it
+itself. The `SLOW` examples run once, in the float32 interpreter (the way a user runs them; the
+in-process float64 run as well took another minute of the suite).
 """
 
 from __future__ import annotations
@@ -237,12 +239,6 @@ def enabled():
 
 @pytest.mark.parametrize("name", FAST)
 def test_examples_run(name):
-    _run(name)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", SLOW)
-def test_slow_examples_run(name):
     _run(name)
 
 

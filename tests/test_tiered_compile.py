@@ -289,3 +289,20 @@ def test_jax_persistent_cache_keys_the_tiers_apart(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     n0, n1, n2 = json.loads(proc.stdout.strip().splitlines()[-1])
     assert (n1 - n0, n2 - n1) == (1, 1)
+
+
+def test_drop_pending_compiles_leaves_nothing_for_exit(monkeypatch):
+    # a worker held for exit (`finish_at_exit`) and one deferred job: after the drop the exit
+    # handler has nothing to wait for, and the worker takes no new job (the process's other
+    # workers are out of its reach here: a registry of this one alone)
+    import weakref
+
+    monkeypatch.setattr(bc, "_ACTIVE", weakref.WeakSet())
+    bg = bc.BackgroundCompiles()
+    bg.finish_at_exit()
+    program = bc.TieredProgram(None, 0)
+    bg.defer(program, lambda p: None, keep=True)
+    bc.drop_pending_compiles()
+    assert not bg.finish_all and bg.closing and not bg._deferred and not bg.busy()
+    bg.defer(program, lambda p: None)
+    assert not bg._deferred

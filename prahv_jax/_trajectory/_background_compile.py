@@ -256,6 +256,23 @@ def _exit_handler() -> None:
     _finish(list(_ACTIVE))
 
 
+def drop_pending_compiles() -> None:
+    """Drop every level-1 compile of this process not yet inside XLA: deferred, queued or held for exit.
+
+    The level-0 programs stay in use, and a compile already running still ends at exit (it cannot
+    be interrupted). For a process that will not run its programs again: a test session
+    (``tests/conftest.py``), where the compiles that in-process ``prahv glide`` tests hold for exit
+    (`BackgroundCompiles.finish_at_exit`) made a worker wait ~10-25 s after its last test. (No
+    example: it acts on the whole process.)
+    """
+    for bg in list(_ACTIVE):
+        with bg._cond:
+            bg.finish_all = False
+            bg.closing = True
+            bg._deferred.clear()
+            bg._jobs.clear()
+
+
 def exit_wait_message(pending: list) -> str:
     """The stderr line the exit handler prints before it waits for `pending` (`BackgroundCompiles`).
 
