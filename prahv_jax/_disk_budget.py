@@ -115,6 +115,17 @@ def scan_entries(folder: str | os.PathLike, key_of: Callable[[str], str | None],
     return sorted(entries, key=lambda e: (e.used, e.key))
 
 
+def entry_totals(entries: Iterable[CacheEntry]) -> dict:
+    """``entries`` [-], ``files`` [-] and ``bytes`` [bytes] of a list of entries (what a prune removed, what a folder holds).
+
+    Example:
+        >>> entry_totals([CacheEntry("k", ("a", "b"), 10, 0.0)])
+        {'entries': 1, 'files': 2, 'bytes': 10}
+    """
+    entries = list(entries)
+    return {"entries": len(entries), "files": sum(len(e.files) for e in entries), "bytes": sum(e.size for e in entries)}
+
+
 def remove_files(paths: Iterable[str | os.PathLike]) -> tuple[int, int]:
     """Remove files, skipping those already gone or not removable.
 

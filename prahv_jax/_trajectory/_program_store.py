@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 from .._atomic import atomic_write_bytes
-from .._disk_budget import evict_least_recent, remove_files, scan_entries, stale_temporary_files, touch
+from .._disk_budget import entry_totals, evict_least_recent, remove_files, scan_entries, stale_temporary_files, touch
 
 PROGRAMS_SUBDIR = "prahv_programs"
 HINTS_SUBDIR = "hints"
@@ -144,15 +144,14 @@ def prune_program_store(store: str | os.PathLike, *, max_bytes: int, keep=()) ->
     scanned = time.time()
     entries = scan_entries(store, entry_key)
     evicted = evict_least_recent(entries, max_bytes, keep=keep)
-    files = sum(len(e.files) for e in evicted)
-    size = sum(e.size for e in evicted)
+    removed = entry_totals(evicted)
     left = {e.key for e in entries} - {e.key for e in evicted}
     hints = store / HINTS_SUBDIR
     orphans = [h for h in _hint_files(store) if not set(_hint_keys(h) or ()) & left and _older(h, scanned)]
     stale = stale_temporary_files(store, older_than=STALE_TEMPORARY_SECONDS)
     stale += stale_temporary_files(hints, older_than=STALE_TEMPORARY_SECONDS)
     n, b = remove_files(orphans + stale)
-    return _removed(len(evicted), files + n, size + b)
+    return _removed(removed["entries"], removed["files"] + n, removed["bytes"] + b)
 
 
 def program_store_usage(store: str | os.PathLike) -> dict:

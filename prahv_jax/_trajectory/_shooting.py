@@ -203,9 +203,14 @@ class ShootingTranscription(eqx.Module):
         return int(jax.eval_shape(self._path, xi).shape[0])
 
     @property
+    def _n_user_path(self) -> int:
+        """User path constraints per point: the dense rows less the state and control bounds."""
+        return self.n_path - len(self._state_rows) - len(self._control_rows)
+
+    @property
     def _initial_rows(self) -> tuple[int, ...]:
         """The user path constraints enforced at t = 0 (`OptimalControlProblem.initial_path_rows`)."""
-        return self.problem.initial_path_rows(self.n_path - len(self._state_rows) - len(self._control_rows))
+        return self.problem.initial_path_rows(self._n_user_path)
 
     @property
     def _tf_fixed(self) -> bool:
@@ -547,7 +552,7 @@ class ShootingTranscription(eqx.Module):
         m = np.ones((self.n_segments, self.n_steps, self.n_path))
         if self.problem.path_at_final_time is not True:  # only the selected user rows at t_f
             m[-1, -1, :] = 0.0
-            m[-1, -1, list(self.problem.final_path_rows(self.n_path - len(self._state_rows) - len(self._control_rows)))] = 1.0
+            m[-1, -1, list(self.problem.final_path_rows(self._n_user_path))] = 1.0
         return m.reshape(self.n_segments, -1)
 
     def _linear_parts(self):

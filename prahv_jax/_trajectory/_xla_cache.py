@@ -31,7 +31,7 @@ import os
 import time
 from pathlib import Path
 
-from .._disk_budget import CacheEntry, evict_least_recent, remove_files, scan_entries
+from .._disk_budget import CacheEntry, entry_totals, evict_least_recent, remove_files, scan_entries
 from ._program_store import DEFAULT_MAX_DISK_BYTES, entry_key, program_store_folder, prune_program_store
 
 #: Default size budget of JAX's persistent cache [bytes] (`enable_compilation_cache`).
@@ -63,10 +63,6 @@ def _xla_entries(folder) -> list[CacheEntry]:
     return scan_entries(folder, xla_entry_key, use_atime=True)
 
 
-def _removed(evicted: list[CacheEntry]) -> dict:
-    return {"entries": len(evicted), "files": sum(len(e.files) for e in evicted), "bytes": sum(e.size for e in evicted)}
-
-
 def prune_xla_cache(folder: str | os.PathLike, *, max_bytes: int) -> dict:
     """Prune JAX's persistent cache in `folder` to `max_bytes`, least recently used entries first.
 
@@ -81,7 +77,7 @@ def prune_xla_cache(folder: str | os.PathLike, *, max_bytes: int) -> dict:
         >>> prune_xla_cache("/nonexistent", max_bytes=0)
         {'entries': 0, 'files': 0, 'bytes': 0}
     """
-    return _removed(evict_least_recent(_xla_entries(folder), max_bytes))
+    return entry_totals(evict_least_recent(_xla_entries(folder), max_bytes))
 
 
 def bound_xla_cache(folder: str | os.PathLike, *, max_bytes: int = DEFAULT_XLA_CACHE_MAX_BYTES,
@@ -119,9 +115,7 @@ def xla_cache_usage(folder: str | os.PathLike) -> dict:
     Returns:
         ``folder``; ``entries`` and ``files`` [-]; ``bytes`` [bytes].
     """
-    entries = _xla_entries(folder)
-    return {"folder": str(folder), "entries": len(entries), "files": sum(len(e.files) for e in entries),
-            "bytes": sum(e.size for e in entries)}
+    return {"folder": str(folder), **entry_totals(_xla_entries(folder))}
 
 
 def clear_xla_cache(folder: str | os.PathLike) -> dict:
@@ -159,8 +153,8 @@ def prune_cache_folder(folder: str | os.PathLike, *, max_bytes: int | None = Non
         tagged = [CacheEntry("p" + e.key, e.files, e.size, e.used) for e in scan_entries(store, entry_key)]
         tagged += [CacheEntry("x" + e.key, e.files, e.size, e.used) for e in _xla_entries(folder)]
         evicted = evict_least_recent(tagged, max_bytes)
-        xla = _removed([e for e in evicted if e.key[0] == "x"])
-        programs = _removed([e for e in evicted if e.key[0] == "p"])
+        xla = entry_totals([e for e in evicted if e.key[0] == "x"])
+        programs = entry_totals([e for e in evicted if e.key[0] == "p"])
         rest = prune_program_store(store, max_bytes=2**62)  # the hints of removed keys, stale temporaries
         programs = {k: programs[k] + rest[k] for k in programs}
     return {"programs": programs, "xla": xla}
